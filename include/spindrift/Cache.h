@@ -1,0 +1,36 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Cache.h
+/// @brief The per-frame VDB cache renderers read, and the checkpoint `--resume` continues from.
+///
+/// Every file is written to a hidden temporary name in the same folder and renamed into place,
+/// so a killed run never leaves a partial `*.vdb`.
+#pragma once
+
+#include <spindrift/SimState.h>
+
+#include <string>
+
+namespace spindrift {
+
+/// `DIR/<name>.<FFFF>.vdb`, 4-digit padding, first frame 0001.
+std::string framePath(const std::string& dir, const std::string& name, int frame);
+/// `DIR/checkpoint.vdb`: the full state after the last complete frame.
+std::string checkpointPath(const std::string& dir);
+
+/// Write the scene's output channels of @a state as frame @a state.frame into @a dir.
+void writeFrame(const Scene& scene, const SimState& state, const std::string& dir);
+
+/// Write the exact state (float precision, all grids) after frame @a state.frame.
+void writeCheckpoint(const Scene& scene, const SimState& state, const std::string& dir);
+
+/// Read the checkpoint in @a dir. Throws InputError if it is missing, unreadable or was written
+/// for a different scene (the fingerprint ignores time.frames and output settings).
+SimState readCheckpoint(const Scene& scene, const std::string& dir);
+
+/// Remove temporaries left by a killed run.
+void removeStaleTemporaries(const std::string& dir);
+
+/// A fingerprint of everything in the scene that changes the simulated result.
+std::string sceneFingerprint(const Scene& scene);
+
+} // namespace spindrift

@@ -1,0 +1,124 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Scene.h
+/// @brief The resolved description of a simulation, parsed from a JSON scene file.
+///
+/// Every key has a documented default (README "Scene format"). The parser resolves relative paths
+/// against the scene file's folder and rejects bad input with a SceneError whose message names the
+/// JSON path, e.g. `domain.voxel_size: must be > 0, got -0.01`.
+/// This header is deliberately free of OpenVDB so it is cheap to include.
+#pragma once
+
+#include <array>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace spindrift {
+
+using Vec3 = std::array<double, 3>;
+
+/// Bad user input (scene, asset, flag). The CLI maps it to exit code 2.
+struct InputError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+/// A scene-file error; what() is one line starting with the JSON path.
+struct SceneError : InputError {
+    using InputError::InputError;
+};
+
+enum class BoundaryType { Wall, Open };
+/// Domain sides in the order x-, x+, y-, y+, z-, z+.
+enum Side { XMin = 0, XMax, YMin, YMax, ZMin, ZMax };
+
+struct ShapeSpec {
+    enum class Type { Box, Sphere, Vdb };
+    Type type = Type::Box;
+    Vec3 min{0, 0, 0}, max{0, 0, 0}; ///< box corners (m)
+    Vec3 center{0, 0, 0};            ///< sphere centre (m)
+    double radius = 0;                ///< sphere radius (m)
+    std::string file;                 ///< vdb: absolute path after resolution
+    std::string grid = "surface";     ///< vdb: grid name in the file
+    Vec3 velocity{0, 0, 0};          ///< initial liquid velocity / collider velocity (m/s)
+    std::string jsonPath;             ///< e.g. "liquid.initial[2]", for error messages
+};
+
+struct DomainSpec {
+    Vec3 min{0, 0, 0}, max{1, 1, 1};
+    double voxelSize = 0.02;
+    std::array<BoundaryType, 6> boundary{BoundaryType::Wall, BoundaryType::Wall,
+                                         BoundaryType::Wall, BoundaryType::Open,
+                                         BoundaryType::Wall, BoundaryType::Wall};
+};
+
+struct TimeSpec {
+    double fps = 24;
+    int frames = 48;
+    double cfl = 1.0;
+    int maxSubsteps = 20;
+};
+
+struct PhysicsSpec {
+    Vec3 gravity{0, -9.81, 0};
+    double density = 1000;  ///< liquid density (kg/m^3), scales the reported pressure
+    double vorticity = 0;   ///< vorticity confinement strength (0 = off, no cost)
+};
+
+/// Grid-solver settings (issue 3). Keys live under "solver".
+struct SolverSpec {
+    enum class Advection { SemiLagrangian, MacCormack };
+    Advection velocityAdvection = Advection::MacCormack;
+    int maccormackBand = 3;          ///< cells near interface/colliders that fall back to SL
+    double pressureTolerance = 1e-6; ///< relative residual (inf-norm) of the pressure solve
+    int pressureMaxIterations = 500;
+    enum class Preconditioner { IncompleteCholesky, Jacobi };
+    Preconditioner preconditioner = Preconditioner::IncompleteCholesky;
+    int extrapolationCells = 0;      ///< 0 = automatic: ceil(cfl) + 2
+};
+
+struct LiquidSpec {
+    std::vector<ShapeSpec> initial;
+};
+
+struct SpraySpec {
+    enum class Coupling { Off, OneWay, TwoWay };
+    Coupling coupling = Coupling::Off;
+};
+
+struct OutputSpec {
+    std::string dir;                                   ///< resolved; default "out/<name>"
+    std::vector<std::string> channels{"surface", "vel"};
+    enum class Compression { Blosc, Zip, None };
+    Compression compression = Compression::Blosc;
+};
+
+struct Scene {
+    std::string name = "scene";
+    std::string sourceFile; ///< absolute path of the scene file ("" if parsed from a string)
+    std::string baseDir;    ///< folder relative paths resolve against
+    DomainSpec domain;
+    TimeSpec time;
+    PhysicsSpec physics;
+    SolverSpec solver;
+    LiquidSpec liquid;
+    std::vector<ShapeSpec> colliders;
+    SpraySpec spray;
+    OutputSpec output;
+
+    bool wantsChannel(const std::string& c) const;
+};
+
+/// Parse a scene file. Throws SceneError (bad content) or InputError (unreadable file).
+Scene loadScene(const std::string& path);
+/// Parse scene text; relative paths resolve against @a baseDir.
+Scene parseScene(const std::string& jsonText, const std::string& baseDir);
+/// The fully resolved scene (all defaults filled in) as pretty JSON.
+std::string sceneToJson(const Scene& scene);
+
+/// Names of the output channels the cache can carry.
+const std::vector<std::string>& knownChannels();
+
+const char* toString(BoundaryType);
+const char* toString(ShapeSpec::Type);
+const char* toString(SpraySpec::Coupling);
+
+} // namespace spindrift

@@ -1,0 +1,27 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Shapes.h
+/// @brief Scene shapes (box, sphere, VDB asset) as narrow-band level sets in the sim transform.
+#pragma once
+
+#include <spindrift/Scene.h>
+
+#include <openvdb/openvdb.h>
+
+#include <vector>
+
+namespace spindrift {
+
+/// Narrow-band level set of one shape. Analytic shapes are rasterised block by block, skipping
+/// blocks far from the surface, so the cost follows the surface area, not the box volume.
+openvdb::FloatGrid::Ptr shapeToLevelSet(const ShapeSpec& shape,
+                                        const openvdb::math::Transform& xform, float halfWidth);
+
+/// Union of @a shapes (empty level set if there are none), optionally clipped to @a clip.
+openvdb::FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes,
+                                      const openvdb::math::Transform& xform, float halfWidth,
+                                      const openvdb::BBoxd* clip = nullptr);
+
+/// Exact signed distance to an axis-aligned box (negative inside).
+double boxSignedDistance(const openvdb::Vec3d& p, const openvdb::BBoxd& box);
+
+} // namespace spindrift

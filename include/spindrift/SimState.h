@@ -1,0 +1,45 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file SimState.h
+/// @brief The one owned simulation state: fields as VDB grids, plus time.
+///
+/// Index space: cell (i,j,k) is centred at world `domain.min + (ijk + 0.5) * dx`, so the cells of
+/// the domain are [0, n) on each axis and everything outside is the boundary (wall or open).
+/// The MAC velocity follows OpenVDB's staggered convention: component d stored in voxel ijk is the
+/// velocity on the cell's *negative* d-face (at world `min + ijk*dx` along d).
+#pragma once
+
+#include <spindrift/Scene.h>
+
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+
+namespace spindrift {
+
+struct SimState {
+    openvdb::math::Transform::Ptr xform;  ///< cell-centred simulation transform
+    openvdb::Coord cells;                 ///< number of cells in the domain per axis
+    openvdb::FloatGrid::Ptr surface;      ///< liquid level set (phi < 0 inside), GRID_LEVEL_SET
+    openvdb::Vec3fGrid::Ptr velocity;     ///< MAC face velocity (m/s), GRID_STAGGERED
+    openvdb::FloatGrid::Ptr pressure;     ///< pressure (Pa) on liquid cells from the last solve
+    openvdb::FloatGrid::Ptr collider;     ///< collider level set (phi < 0 solid); null: none
+    double time = 0;                      ///< simulated seconds
+    int frame = 0;                        ///< number of completed frames
+
+    double voxelSize() const { return xform->voxelSize()[0]; }
+    /// Whether cell ijk lies inside the simulation domain.
+    bool inDomain(const openvdb::Coord& ijk) const
+    {
+        return ijk.x() >= 0 && ijk.y() >= 0 && ijk.z() >= 0 && ijk.x() < cells.x() &&
+               ijk.y() < cells.y() && ijk.z() < cells.z();
+    }
+};
+
+/// Build the initial state of @a scene: transform, liquid level set, zero velocity, colliders.
+/// Throws InputError for unusable assets.
+SimState makeInitialState(const Scene& scene);
+
+/// The simulation's cell-centred transform for @a domain.
+openvdb::math::Transform::Ptr makeSimTransform(const DomainSpec& domain);
+
+} // namespace spindrift

@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Simulation.h
+/// @brief The frame driver: builds the scene's stages and advances the state frame by frame.
+#pragma once
+
+#include <spindrift/SimState.h>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace spindrift {
+
+/// A failure during the run (e.g. the solver produced NaN). The CLI maps it to exit code 1.
+struct SimulationError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+/// The run was asked to stop; the frame in progress is discarded. Exit code 130.
+struct Interrupted : std::runtime_error {
+    Interrupted() : std::runtime_error("interrupted") {}
+};
+
+/// What the stages of one substep report back to the driver.
+struct SubstepDiagnostics {
+    int pressureIterations = 0;
+    double pressureResidual = 0;
+    bool pressureConverged = true;
+};
+
+struct FrameStats {
+    int frame = 0;              ///< 1-based frame number just completed
+    double time = 0;            ///< simulated time at the end of the frame (s)
+    int substeps = 0;
+    bool substepsLimited = false; ///< time.max_substeps forced a step above the CFL limit
+    double maxCfl = 0;          ///< largest max|u| dt / dx over the substeps
+    double maxVelocity = 0;     ///< max |u| component at the end of the frame (m/s)
+    double wallSeconds = 0;
+    std::vector<std::pair<std::string, double>> stageSeconds; ///< in stage order
+    double liquidVolume = 0;    ///< m^3
+    uint64_t liquidVoxels = 0;  ///< active voxels of the level set band
+    uint64_t velocityVoxels = 0;
+    int pressureIterations = 0; ///< largest over the substeps
+    double pressureResidual = 0;///< largest over the substeps
+    int pressureFailures = 0;   ///< substeps whose solve did not converge
+    uint64_t sprayParticles = 0, bubbleParticles = 0;
+    double peakMemoryMB = 0;    ///< peak resident set size of the process
+};
+
+class Stage;
+
+class Simulation {
+public:
+    /// Start from the scene's initial state.
+    explicit Simulation(const Scene& scene);
+    /// Continue from a given state (a checkpoint).
+    Simulation(const Scene& scene, SimState state);
+    ~Simulation();
+    Simulation(const Simulation&) = delete;
+    Simulation& operator=(const Simulation&) = delete;
+
+    /// Advance to the end of the next frame. @a interrupted is polled between substeps; when it
+    /// returns true the frame is abandoned with Interrupted (the state is then undefined).
+    /// @a onSubstep(k) is called after substep k. Throws SimulationError on NaN.
+    FrameStats advanceFrame(const std::function<bool()>& interrupted = {},
+                            const std::function<void(int)>& onSubstep = {});
+
+    const SimState& state() const { return mState; }
+    SimState& state() { return mState; }
+    const Scene& scene() const { return mScene; }
+    /// Names of the stages this scene runs, in order.
+    std::vector<std::string> stageNames() const;
+
+private:
+    void buildStages();
+    double substepLength(double timeLeft) const;
+
+    Scene mScene;
+    SimState mState;
+    std::vector<std::unique_ptr<Stage>> mStages;
+};
+
+/// Peak resident set size of this process so far (MB).
+double peakMemoryMB();
+
+} // namespace spindrift

@@ -1,0 +1,202 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <spindrift/Cache.h>
+
+#include <spindrift/Simulation.h>
+#include <spindrift/Version.h>
+
+#include "Fields.h"
+
+#include <openvdb/io/File.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+
+namespace spindrift {
+
+using namespace openvdb;
+namespace fs = std::filesystem;
+
+std::string framePath(const std::string& dir, const std::string& name, int frame)
+{
+    char num[16];
+    std::snprintf(num, sizeof(num), "%04d", frame);
+    return (fs::path(dir) / (name + "." + num + ".vdb")).string();
+}
+
+std::string checkpointPath(const std::string& dir)
+{
+    return (fs::path(dir) / "checkpoint.vdb").string();
+}
+
+std::string sceneFingerprint(const Scene& scene)
+{
+    Scene s = scene;
+    s.time.frames = 1;  // extending a run must not invalidate its checkpoint
+    s.output = OutputSpec();
+    s.sourceFile.clear();
+    s.baseDir.clear();
+    char hex[32];
+    std::snprintf(hex, sizeof(hex), "%016zx", std::hash<std::string>{}(sceneToJson(s)));
+    return hex;
+}
+
+namespace {
+
+/// Write @a grids to a temporary beside @a path, then rename: readers see all or nothing.
+void writeAtomically(const std::string& path, const GridPtrVec& grids, const MetaMap& meta,
+                     uint32_t compression)
+{
+    const fs::path target(path);
+    const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp");
+    {
+        io::File file(tmp.string());
+        file.setCompression(compression);
+        file.write(grids, meta);
+        file.close();
+    }
+    std::error_code ec;
+    fs::rename(tmp, target, ec);
+    if (ec) throw SimulationError("cannot write " + path + ": " + ec.message());
+}
+
+uint32_t compressionFlags(OutputSpec::Compression c)
+{
+    switch (c) {
+    case OutputSpec::Compression::Blosc: return io::COMPRESS_BLOSC | io::COMPRESS_ACTIVE_MASK;
+    case OutputSpec::Compression::Zip: return io::COMPRESS_ZIP | io::COMPRESS_ACTIVE_MASK;
+    case OutputSpec::Compression::None: return io::COMPRESS_ACTIVE_MASK;
+    }
+    return io::COMPRESS_BLOSC;
+}
+
+MetaMap fileMetadata(const Scene& scene, const SimState& state)
+{
+    MetaMap meta;
+    meta.insertMeta("frame", Int32Metadata(state.frame));
+    meta.insertMeta("time", DoubleMetadata(state.time));
+    meta.insertMeta("fps", DoubleMetadata(scene.time.fps));
+    meta.insertMeta("voxel_size", DoubleMetadata(state.voxelSize()));
+    meta.insertMeta("solver_version", StringMetadata(std::string("spindrift ") + version()));
+    meta.insertMeta("scene_name", StringMetadata(scene.name));
+    return meta;
+}
+
+/// Cell-centred velocity for renderers: each component is the mean of the cell's two faces.
+Vec3fGrid::Ptr cellCentredVelocity(const SimState& s)
+{
+    Vec3fGrid::Ptr out = Vec3fGrid::create(Vec3f(0.0f));
+    out->setTransform(s.xform->copy());
+    out->setName("vel");
+    out->setGridClass(GRID_UNKNOWN);
+    out->setVectorType(VEC_CONTRAVARIANT_RELATIVE);
+    out->tree().topologyUnion(s.velocity->tree());
+    tree::LeafManager<Vec3fTree> leaves(out->tree());
+    leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+        tree::ValueAccessor<const Vec3fTree> mac(s.velocity->tree());
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Coord ijk = it.getCoord();
+            if (!s.inDomain(ijk)) { leaf.setValueOff(it.pos(), Vec3f(0.0f)); continue; }
+            const Vec3f lo = mac.getValue(ijk);
+            it.setValue(Vec3f(0.5f * (lo[0] + mac.getValue(ijk.offsetBy(1, 0, 0))[0]),
+                              0.5f * (lo[1] + mac.getValue(ijk.offsetBy(0, 1, 0))[1]),
+                              0.5f * (lo[2] + mac.getValue(ijk.offsetBy(0, 0, 1))[2])));
+        }
+    });
+    return out;
+}
+
+} // namespace
+
+void writeFrame(const Scene& scene, const SimState& state, const std::string& dir)
+{
+    GridPtrVec grids;
+    for (const std::string& channel : scene.output.channels) {
+        if (channel == "surface") {
+            FloatGrid::Ptr g = state.surface->deepCopy();
+            g->setName("surface");
+            g->setGridClass(GRID_LEVEL_SET);
+            grids.push_back(g);
+        } else if (channel == "vel") {
+            grids.push_back(cellCentredVelocity(state));
+        } else if (channel == "vel_mac") {
+            Vec3fGrid::Ptr g = state.velocity->deepCopy();
+            g->setName("vel_mac");
+            grids.push_back(g);
+        } else if (channel == "pressure" && state.pressure) {
+            FloatGrid::Ptr g = state.pressure->deepCopy();
+            g->setName("pressure");
+            grids.push_back(g);
+        } else if (channel == "collider" && state.collider) {
+            FloatGrid::Ptr g = state.collider->deepCopy();
+            g->setName("collider");
+            grids.push_back(g);
+        }
+    }
+    for (auto& g : grids) g->setCreator(std::string("spindrift ") + version());
+    writeAtomically(framePath(dir, scene.name, state.frame), grids, fileMetadata(scene, state),
+                    compressionFlags(scene.output.compression));
+}
+
+void writeCheckpoint(const Scene& scene, const SimState& state, const std::string& dir)
+{
+    GridPtrVec grids;
+    auto add = [&](GridBase::Ptr g, const char* name) {
+        if (!g) return;
+        g->setName(name);
+        g->setSaveFloatAsHalf(false);
+        grids.push_back(g);
+    };
+    add(state.surface->deepCopy(), "surface");
+    add(state.velocity->deepCopy(), "vel_mac");
+    if (state.pressure) add(state.pressure->deepCopy(), "pressure");
+    if (state.collider) add(state.collider->deepCopy(), "collider");
+    MetaMap meta = fileMetadata(scene, state);
+    meta.insertMeta("scene_fingerprint", StringMetadata(sceneFingerprint(scene)));
+    meta.insertMeta("cells", Vec3IMetadata(Vec3i(state.cells.x(), state.cells.y(),
+                                                 state.cells.z())));
+    writeAtomically(checkpointPath(dir), grids, meta, io::COMPRESS_BLOSC);
+}
+
+SimState readCheckpoint(const Scene& scene, const std::string& dir)
+{
+    openvdb::initialize();
+    const std::string path = checkpointPath(dir);
+    if (!fs::exists(path))
+        throw InputError("--resume: no checkpoint in " + dir + " (nothing to resume)");
+    io::File file(path);
+    try {
+        file.open(false);
+    } catch (const std::exception& e) {
+        throw InputError("--resume: cannot read " + path + " (" + e.what() + ")");
+    }
+    MetaMap::Ptr meta = file.getMetadata();
+    if (meta->metaValue<std::string>("scene_fingerprint") != sceneFingerprint(scene))
+        throw InputError("--resume: " + path + " was written for a different scene or settings; "
+                         "run without --resume to start over");
+    SimState s;
+    s.frame = meta->metaValue<int32_t>("frame");
+    s.time = meta->metaValue<double>("time");
+    const Vec3i c = meta->metaValue<Vec3i>("cells");
+    s.cells = Coord(c[0], c[1], c[2]);
+    s.surface = gridPtrCast<FloatGrid>(file.readGrid("surface"));
+    s.velocity = gridPtrCast<Vec3fGrid>(file.readGrid("vel_mac"));
+    if (file.hasGrid("pressure")) s.pressure = gridPtrCast<FloatGrid>(file.readGrid("pressure"));
+    if (file.hasGrid("collider")) s.collider = gridPtrCast<FloatGrid>(file.readGrid("collider"));
+    s.xform = s.surface->transform().copy();
+    file.close();
+    return s;
+}
+
+void removeStaleTemporaries(const std::string& dir)
+{
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+        const std::string f = entry.path().filename().string();
+        if (f.size() > 5 && f[0] == '.' && f.compare(f.size() - 4, 4, ".tmp") == 0)
+            fs::remove(entry.path(), ec);
+    }
+}
+
+} // namespace spindrift

@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "Fields.h"
+
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_reduce.h>
+
+#include <cmath>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+Vec3fGrid::Ptr makeVelocityGrid(const math::Transform& xform)
+{
+    Vec3fGrid::Ptr v = Vec3fGrid::create(Vec3f(0.0f));
+    v->setTransform(xform.copy());
+    v->setGridClass(GRID_STAGGERED);
+    v->setVectorType(VEC_CONTRAVARIANT_RELATIVE);
+    v->setName("vel_mac");
+    return v;
+}
+
+BoolTree::Ptr liquidCells(const FloatGrid& surface, const Coord& cells)
+{
+    BoolTree::Ptr mask = tools::sdfInteriorMask(surface.tree(), 0.0f);
+    mask->clip(CoordBBox(Coord(0), cells - Coord(1)));  // liquid exists only in the domain
+    mask->voxelizeActiveTiles();
+    return mask;
+}
+
+void fitVelocityTopology(SimState& state, int bandCells)
+{
+    BoolTree::Ptr region = liquidCells(*state.surface, state.cells);
+    if (bandCells > 0) tools::dilateActiveValues(*region, bandCells, tools::NN_FACE_EDGE_VERTEX,
+                                                 tools::IGNORE_TILES);
+    // Clip to the domain cells plus one layer on the + sides (they hold the + boundary faces).
+    const CoordBBox keep(Coord(0), state.cells);
+    region->clip(keep);
+    region->voxelizeActiveTiles();
+
+    Vec3fTree& vel = state.velocity->tree();
+    vel.topologyIntersection(*region);  // drop faces that left the band
+    vel.topologyUnion(*region);         // add new faces (value: background = 0)
+    tools::pruneInactive(vel);
+    vel.voxelizeActiveTiles();
+}
+
+int extrapolationCells(const Scene& scene)
+{
+    if (scene.solver.extrapolationCells > 0) return scene.solver.extrapolationCells;
+    return int(std::ceil(scene.time.cfl)) + 2;
+}
+
+double maxVelocity(const Vec3fGrid& velocity)
+{
+    tree::LeafManager<const Vec3fTree> leaves(velocity.tree());
+    return tbb::parallel_reduce(
+        leaves.leafRange(), 0.0,
+        [](const auto& range, double m) {
+            for (auto leaf = range.begin(); leaf; ++leaf)
+                for (auto it = leaf->cbeginValueOn(); it; ++it)
+                    for (int a = 0; a < 3; ++a) m = std::max(m, double(std::abs((*it)[a])));
+            return m;
+        },
+        [](double a, double b) { return std::max(a, b); });
+}
+
+namespace {
+template<typename TreeT, typename IsBad>
+bool anyActive(const TreeT& tree, IsBad isBad)
+{
+    tree::LeafManager<const TreeT> leaves(tree);
+    return tbb::parallel_reduce(
+        leaves.leafRange(), false,
+        [&](const auto& range, bool bad) {
+            for (auto leaf = range.begin(); leaf && !bad; ++leaf)
+                for (auto it = leaf->cbeginValueOn(); it && !bad; ++it) bad = isBad(*it);
+            return bad;
+        },
+        [](bool a, bool b) { return a || b; });
+}
+} // namespace
+
+bool hasNonFinite(const FloatGrid& grid)
+{
+    return anyActive(grid.tree(), [](float v) { return !std::isfinite(v); });
+}
+
+bool hasNonFinite(const Vec3fGrid& grid)
+{
+    return anyActive(grid.tree(), [](const Vec3f& v) {
+        return !(std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]));
+    });
+}
+
+} // namespace spindrift

@@ -1,0 +1,128 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <spindrift/Shapes.h>
+
+#include <spindrift/Assets.h>
+
+#include <openvdb/tools/Composite.h>
+#include <openvdb/tools/SignedFloodFill.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+double boxSignedDistance(const Vec3d& p, const BBoxd& box)
+{
+    Vec3d q;
+    for (int i = 0; i < 3; ++i) q[i] = std::max(box.min()[i] - p[i], p[i] - box.max()[i]);
+    const Vec3d outside(std::max(q[0], 0.0), std::max(q[1], 0.0), std::max(q[2], 0.0));
+    return outside.length() + std::min(std::max(q[0], std::max(q[1], q[2])), 0.0);
+}
+
+namespace {
+
+using LeafT = FloatTree::LeafNodeType;
+
+/// Rasterise an analytic signed distance into a narrow band, one leaf-sized block at a time.
+/// Blocks whose centre is farther from the surface than their half-diagonal plus the band are
+/// skipped, so far-inside blocks cost one evaluation and become interior tiles on flood fill.
+template<typename SdfT>
+FloatGrid::Ptr rasterizeSdf(const SdfT& sdf, const BBoxd& worldBounds,
+                            const math::Transform& xform, float halfWidth)
+{
+    const double dx = xform.voxelSize()[0];
+    const float background = float(halfWidth * dx);
+    FloatGrid::Ptr grid = FloatGrid::create(background);
+    grid->setTransform(xform.copy());
+    grid->setGridClass(GRID_LEVEL_SET);
+
+    const double pad = (halfWidth + 1) * dx;
+    const Coord lo = xform.worldToIndexCellCentered(worldBounds.min() - Vec3d(pad));
+    const Coord hi = xform.worldToIndexCellCentered(worldBounds.max() + Vec3d(pad));
+    const int dim = int(LeafT::DIM);
+    auto blockStart = [dim](int v) { return v & ~(dim - 1); };
+
+    const double halfDiagonal = std::sqrt(3.0) * 0.5 * dim * dx;
+    std::vector<Coord> origins;
+    for (int x = blockStart(lo.x()); x <= hi.x(); x += dim)
+        for (int y = blockStart(lo.y()); y <= hi.y(); y += dim)
+            for (int z = blockStart(lo.z()); z <= hi.z(); z += dim) {
+                const Vec3d c = xform.indexToWorld(Vec3d(x, y, z) + Vec3d(0.5 * (dim - 1)));
+                if (std::abs(sdf(c)) <= halfDiagonal + background) origins.emplace_back(x, y, z);
+            }
+
+    std::vector<LeafT*> leaves(origins.size(), nullptr);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, origins.size()), [&](const auto& r) {
+        for (size_t n = r.begin(); n != r.end(); ++n) {
+            auto leaf = std::make_unique<LeafT>(origins[n], background);
+            bool any = false;
+            for (Index i = 0; i < LeafT::SIZE; ++i) {
+                const Coord ijk = leaf->offsetToGlobalCoord(i);
+                const float d = float(sdf(xform.indexToWorld(ijk)));
+                if (std::abs(d) < background) {
+                    leaf->setValueOn(i, d);
+                    any = true;
+                } else {
+                    leaf->setValueOff(i, d < 0 ? -background : background);
+                }
+            }
+            if (any) leaves[n] = leaf.release();
+        }
+    });
+    auto& tree = grid->tree();
+    for (LeafT* leaf : leaves)
+        if (leaf) tree.addLeaf(leaf);
+    tools::signedFloodFill(tree);
+    return grid;
+}
+
+} // namespace
+
+FloatGrid::Ptr shapeToLevelSet(const ShapeSpec& shape, const math::Transform& xform,
+                               float halfWidth)
+{
+    switch (shape.type) {
+    case ShapeSpec::Type::Box: {
+        const BBoxd box(Vec3d(shape.min[0], shape.min[1], shape.min[2]),
+                        Vec3d(shape.max[0], shape.max[1], shape.max[2]));
+        return rasterizeSdf([&](const Vec3d& p) { return boxSignedDistance(p, box); }, box,
+                            xform, halfWidth);
+    }
+    case ShapeSpec::Type::Sphere: {
+        const Vec3d c(shape.center[0], shape.center[1], shape.center[2]);
+        const double r = shape.radius;
+        return rasterizeSdf([&](const Vec3d& p) { return (p - c).length() - r; },
+                            BBoxd(c - Vec3d(r), c + Vec3d(r)), xform, halfWidth);
+    }
+    case ShapeSpec::Type::Vdb: return loadLevelSetAsset(shape, xform, halfWidth);
+    }
+    return nullptr;
+}
+
+FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes, const math::Transform& xform,
+                             float halfWidth, const BBoxd* clip)
+{
+    const double dx = xform.voxelSize()[0];
+    FloatGrid::Ptr result = FloatGrid::create(float(halfWidth * dx));
+    result->setTransform(xform.copy());
+    result->setGridClass(GRID_LEVEL_SET);
+    for (const ShapeSpec& shape : shapes) {
+        FloatGrid::Ptr g = shapeToLevelSet(shape, xform, halfWidth);
+        tools::csgUnion(*result, *g);
+    }
+    if (clip && !result->tree().empty()) {
+        // Keep the liquid inside the domain: intersect with the domain box.
+        const BBoxd active = xform.indexToWorld(result->evalActiveVoxelBoundingBox());
+        const BBoxd box = *clip;
+        FloatGrid::Ptr clipLs = rasterizeSdf(
+            [&](const Vec3d& p) { return boxSignedDistance(p, box); }, active, xform, halfWidth);
+        tools::csgIntersection(*result, *clipLs);
+    }
+    return result;
+}
+
+} // namespace spindrift

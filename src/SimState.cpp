@@ -1,0 +1,65 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <spindrift/SimState.h>
+
+#include <spindrift/Shapes.h>
+
+#include "Fields.h"
+
+#include <openvdb/tools/Interpolation.h>
+
+#include <cmath>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+math::Transform::Ptr makeSimTransform(const DomainSpec& domain)
+{
+    const double dx = domain.voxelSize;
+    auto xform = math::Transform::createLinearTransform(dx);
+    xform->postTranslate(Vec3d(domain.min[0], domain.min[1], domain.min[2]) + Vec3d(0.5 * dx));
+    return xform;
+}
+
+SimState makeInitialState(const Scene& scene)
+{
+    SimState s;
+    const DomainSpec& d = scene.domain;
+    s.xform = makeSimTransform(d);
+    for (int a = 0; a < 3; ++a)
+        s.cells[a] = int(std::lround((d.max[a] - d.min[a]) / d.voxelSize));
+    const BBoxd domainBox(Vec3d(d.min[0], d.min[1], d.min[2]), Vec3d(d.max[0], d.max[1], d.max[2]));
+
+    s.surface = unionOfShapes(scene.liquid.initial, *s.xform, kLevelSetHalfWidth, &domainBox);
+    s.surface->setName("surface");
+    if (!scene.colliders.empty()) {
+        s.collider = unionOfShapes(scene.colliders, *s.xform, kLevelSetHalfWidth);
+        s.collider->setName("collider");
+    }
+
+    s.velocity = makeVelocityGrid(*s.xform);
+    fitVelocityTopology(s, extrapolationCells(scene));
+    // Initial velocities: every face inside a moving shape takes the shape's velocity.
+    for (const ShapeSpec& shape : scene.liquid.initial) {
+        const Vec3f v(float(shape.velocity[0]), float(shape.velocity[1]),
+                      float(shape.velocity[2]));
+        if (v == Vec3f(0.0f)) continue;
+        FloatGrid::Ptr ls = shapeToLevelSet(shape, *s.xform, kLevelSetHalfWidth);
+        auto acc = ls->getConstAccessor();
+        for (auto it = s.velocity->beginValueOn(); it; ++it) {
+            Vec3f u = *it;
+            for (int a = 0; a < 3; ++a) {
+                Vec3d face = it.getCoord().asVec3d();
+                face[a] -= 0.5;
+                if (tools::BoxSampler::sample(acc, face) < 0) u[a] = v[a];
+            }
+            it.setValue(u);
+        }
+    }
+    s.pressure = FloatGrid::create(0.0f);
+    s.pressure->setTransform(s.xform->copy());
+    s.pressure->setName("pressure");
+    return s;
+}
+
+} // namespace spindrift

@@ -1,0 +1,122 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <spindrift/Simulation.h>
+
+#include "Fields.h"
+#include "Stage.h"
+
+#include <openvdb/tools/LevelSetMeasure.h>
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+double peakMemoryMB()
+{
+    struct rusage usage {};
+    getrusage(RUSAGE_SELF, &usage);
+    return double(usage.ru_maxrss) / 1024.0; // ru_maxrss is in kB on Linux
+}
+
+Simulation::Simulation(const Scene& scene) : Simulation(scene, makeInitialState(scene)) {}
+
+Simulation::Simulation(const Scene& scene, SimState state)
+    : mScene(scene), mState(std::move(state))
+{
+    buildStages();
+}
+
+Simulation::~Simulation() = default;
+
+/// The substep, top to bottom. A stage the scene does not need is not built at all.
+void Simulation::buildStages()
+{
+    mStages.push_back(makeAdvectStage(mScene));
+    const auto& g = mScene.physics.gravity;
+    if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
+        mStages.push_back(makeForcesStage(mScene));
+}
+
+std::vector<std::string> Simulation::stageNames() const
+{
+    std::vector<std::string> names;
+    for (const auto& s : mStages) names.emplace_back(s->name());
+    return names;
+}
+
+/// CFL-limited step: the fastest face moves at most `cfl` cells. sqrt(|g| dx) bounds the speed
+/// gravity adds during the step, so a liquid at rest still gets a finite step.
+double Simulation::substepLength(double timeLeft) const
+{
+    const double dx = mState.voxelSize();
+    const auto& g = mScene.physics.gravity;
+    const double gmag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    const double speed = maxVelocity(*mState.velocity) + std::sqrt(gmag * dx);
+    const double dt = speed > 0 ? mScene.time.cfl * dx / speed : timeLeft;
+    // Avoid a sliver step at the end of the frame: split the remainder evenly.
+    const double steps = std::ceil(timeLeft / dt - 1e-9);
+    return timeLeft / std::max(1.0, steps);
+}
+
+FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
+                                    const std::function<void(int)>& onSubstep)
+{
+    using Clock = std::chrono::steady_clock;
+    const auto frameStart = Clock::now();
+    FrameStats stats;
+    stats.frame = mState.frame + 1;
+    std::vector<double> stageSeconds(mStages.size(), 0.0);
+
+    const double frameEnd = double(stats.frame) / mScene.time.fps;
+    const double dx = mState.voxelSize();
+    while (mState.time < frameEnd - 1e-12 * frameEnd) {
+        if (interrupted && interrupted()) throw Interrupted();
+        const double timeLeft = frameEnd - mState.time;
+        double dt = substepLength(timeLeft);
+        if (stats.substeps + 1 >= mScene.time.maxSubsteps && dt < timeLeft) {
+            dt = timeLeft;  // the frame must end; record that the CFL limit was exceeded
+            stats.substepsLimited = true;
+        }
+        stats.maxCfl = std::max(stats.maxCfl, maxVelocity(*mState.velocity) * dt / dx);
+
+        SubstepDiagnostics diag;
+        StepContext ctx{mScene, dt, diag};
+        for (size_t i = 0; i < mStages.size(); ++i) {
+            const auto t0 = Clock::now();
+            mStages[i]->run(mState, ctx);
+            stageSeconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
+        }
+        mState.time = dt >= timeLeft ? frameEnd : mState.time + dt;
+        ++stats.substeps;
+
+        stats.pressureIterations = std::max(stats.pressureIterations, diag.pressureIterations);
+        stats.pressureResidual = std::max(stats.pressureResidual, diag.pressureResidual);
+        if (!diag.pressureConverged) ++stats.pressureFailures;
+        if (hasNonFinite(*mState.velocity) || hasNonFinite(*mState.surface))
+            throw SimulationError("the solver produced NaN or infinite values in frame " +
+                                  std::to_string(stats.frame) + ", substep " +
+                                  std::to_string(stats.substeps));
+        if (onSubstep) onSubstep(stats.substeps);
+    }
+    mState.frame = stats.frame;
+
+    stats.time = mState.time;
+    stats.maxVelocity = maxVelocity(*mState.velocity);
+    for (size_t i = 0; i < mStages.size(); ++i)
+        stats.stageSeconds.emplace_back(mStages[i]->name(), stageSeconds[i]);
+    stats.liquidVoxels = mState.surface->activeVoxelCount();
+    stats.velocityVoxels = mState.velocity->activeVoxelCount();
+    stats.liquidVolume = mState.surface->tree().empty()
+                             ? 0.0
+                             : tools::levelSetVolume(*mState.surface, /*worldSpace=*/true);
+    stats.wallSeconds = std::chrono::duration<double>(Clock::now() - frameStart).count();
+    stats.peakMemoryMB = peakMemoryMB();
+    return stats;
+}
+
+} // namespace spindrift

@@ -1,0 +1,32 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Stage.h
+/// @brief One named stage of a simulation substep, acting on the owned SimState.
+///
+/// The driver (Simulation.cpp) builds the list of stages a scene needs once, runs them in order
+/// every substep and times each one; stages never time themselves.
+#pragma once
+
+#include <spindrift/Simulation.h>
+
+#include <memory>
+
+namespace spindrift {
+
+/// What a stage may read and report during one substep.
+struct StepContext {
+    const Scene& scene;
+    double dt = 0;          ///< substep length (s)
+    SubstepDiagnostics& diag;
+};
+
+class Stage {
+public:
+    virtual ~Stage() = default;
+    virtual const char* name() const = 0;
+    virtual void run(SimState& state, StepContext& ctx) = 0;
+};
+
+std::unique_ptr<Stage> makeAdvectStage(const Scene& scene);
+std::unique_ptr<Stage> makeForcesStage(const Scene& scene);
+
+} // namespace spindrift

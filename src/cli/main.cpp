@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file main.cpp
+/// @brief The `spindrift` command line: run, check.
+///
+/// Exit codes: 0 success, 2 bad input (scene, files, flags), 1 a failure during the run,
+/// 130 interrupted (the frame in progress is discarded; finished frames stay intact).
+#include "Progress.h"
+
+#include <spindrift/Estimate.h>
+#include <spindrift/Run.h>
+#include <spindrift/Version.h>
+
+#include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
+
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+
+namespace fs = std::filesystem;
+using namespace spindrift;
+
+namespace {
+
+enum Exit { kOk = 0, kFailure = 1, kBadInput = 2, kInterrupted = 130 };
+
+std::atomic<bool> gInterrupt{false};
+extern "C" void onSignal(int) { gInterrupt.store(true); }
+
+/// The default scene: $SPINDRIFT_SCENES, the source tree's scenes/, or ../scenes beside the binary.
+std::string defaultScenePath(const char* argv0)
+{
+    std::vector<fs::path> dirs;
+    if (const char* env = std::getenv("SPINDRIFT_SCENES")) dirs.emplace_back(env);
+    dirs.emplace_back(SPINDRIFT_SCENES_DIR);
+    std::error_code ec;
+    const fs::path exe = fs::canonical("/proc/self/exe", ec);
+    if (!ec) dirs.push_back(exe.parent_path().parent_path() / "scenes");
+    (void)argv0;
+    for (const auto& d : dirs)
+        if (fs::is_regular_file(d / "dam_break.json")) return (d / "dam_break.json").string();
+    throw InputError("no scene given and the default scene scenes/dam_break.json was not found");
+}
+
+void printEstimate(const Scene& scene, const CellEstimate& e)
+{
+    std::printf("cells: domain %.0f (%g x %g x %g m at %g m), active estimate %.0f "
+                "(liquid %.0f, bands %.0f, colliders %.0f)\n",
+                e.domainCells, scene.domain.max[0] - scene.domain.min[0],
+                scene.domain.max[1] - scene.domain.min[1], scene.domain.max[2] - scene.domain.min[2],
+                scene.domain.voxelSize, e.activeCells(), e.liquidCells, e.bandCells,
+                e.colliderCells);
+    std::printf("memory estimate: %.0f MB\n", e.memoryMB);
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    CLI::App app{"Spindrift: a sparse OpenVDB particle-level-set liquid solver"};
+    app.set_version_flag("--version", std::string("spindrift ") + version());
+    app.require_subcommand(1);
+
+    std::string scenePath, outDir;
+    int frames = 0, threads = 0;
+    bool resume = false;
+    double maxCells = kDefaultMaxCells, maxMemory = 0;
+
+    CLI::App* run = app.add_subcommand("run", "Simulate a scene and write its VDB cache");
+    run->add_option("scene", scenePath, "Scene file (default: scenes/dam_break.json)");
+    run->add_option("--out", outDir, "Cache folder (default: the scene's output.dir)");
+    run->add_option("--frames", frames, "Number of frames (default: the scene's time.frames)")
+        ->check(CLI::PositiveNumber);
+    run->add_option("--threads", threads, "Worker threads (default: all cores)")
+        ->check(CLI::PositiveNumber);
+    run->add_flag("--resume", resume, "Continue from the last complete frame in the cache folder");
+
+    CLI::App* check = app.add_subcommand("check", "Validate a scene, print it resolved, estimate cost");
+    check->add_option("scene", scenePath, "Scene file")->required();
+
+    for (CLI::App* sub : {run, check}) {
+        sub->add_option("--max-cells", maxCells, "Refuse scenes estimated above this many active cells")
+            ->check(CLI::PositiveNumber);
+        sub->add_option("--max-memory", maxMemory, "Refuse scenes estimated above this many MB "
+                                                   "(default: 80% of physical memory)")
+            ->check(CLI::PositiveNumber);
+    }
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::fprintf(stderr, "spindrift: %s (see spindrift --help)\n", e.what());
+        return kBadInput;
+    }
+
+    std::optional<tbb::global_control> threadLimit;
+    if (threads > 0) threadLimit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+
+    cli::Progress progress;
+    try {
+        if (scenePath.empty()) scenePath = defaultScenePath(argv[0]);
+        const Scene scene = loadScene(scenePath);
+        const CellEstimate estimate = estimateScene(scene);
+
+        if (*check) {
+            std::printf("%s\n", sceneToJson(scene).c_str());
+            printEstimate(scene, estimate);
+            checkLimits(estimate, maxCells, maxMemory);
+            std::printf("scene OK\n");
+            return kOk;
+        }
+
+        checkLimits(estimate, maxCells, maxMemory);
+        std::signal(SIGINT, onSignal);
+        std::signal(SIGTERM, onSignal);
+        RunOptions options;
+        options.outDir = outDir;
+        options.frames = frames;
+        options.resume = resume;
+        options.interrupt = &gInterrupt;
+        int totalFrames = frames > 0 ? frames : scene.time.frames;
+        options.onProgress = [&](int f, int n, int sub, double spf) { progress.update(f, n, sub, spf); };
+        options.onFrame = [&](const FrameStats& s, const std::string& file) {
+            progress.frameDone(s, totalFrames, file);
+        };
+        std::fprintf(stderr, "spindrift %s: scene \"%s\" (%s), %d frames at %g fps\n", version(),
+                     scene.name.c_str(), scene.sourceFile.c_str(), totalFrames, scene.time.fps);
+        const RunResult r = runScene(scene, options);
+        progress.finish();
+        if (r.lastFrame < r.firstFrame)
+            std::fprintf(stderr, "nothing to do: frames 1..%d are already in %s\n", r.lastFrame,
+                         r.outDir.c_str());
+        std::printf("cache: %s (frames %d..%d of %s.####.vdb), report: %s/report.json\n",
+                    r.outDir.c_str(), 1, r.lastFrame, scene.name.c_str(), r.outDir.c_str());
+        return kOk;
+    } catch (const Interrupted&) {
+        progress.finish();
+        std::fprintf(stderr, "spindrift: interrupted; finished frames are intact, continue with "
+                             "--resume\n");
+        return kInterrupted;
+    } catch (const InputError& e) {
+        progress.finish();
+        std::fprintf(stderr, "spindrift: %s\n", e.what());
+        return kBadInput;
+    } catch (const SimulationError& e) {
+        progress.finish();
+        std::fprintf(stderr, "spindrift: run failed: %s\n", e.what());
+        return kFailure;
+    } catch (const std::exception& e) {
+        progress.finish();
+        std::fprintf(stderr, "spindrift: run failed: %s\n", e.what());
+        return kFailure;
+    }
+}

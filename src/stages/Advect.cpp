@@ -1,0 +1,200 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Advect.cpp
+/// @brief `advect`: move the level set and the MAC velocity through the current velocity.
+///
+/// Velocity: modified MacCormack (Selle, Fedkiw, Kim, Liu, Rossignac 2008): forward and backward
+/// semi-Lagrangian steps, error correction, clamped to the forward stencil's extrema; within
+/// `solver.maccormack_band` cells of the interface or a collider it falls back to first-order
+/// semi-Lagrangian (Losasso et al. 2008, section III). Level set: semi-Lagrangian with an RK2
+/// trace on a band dilated by the step's displacement, then reinitialised to |grad phi| = 1.
+#include "../Fields.h"
+#include "../Stage.h"
+
+#include <spindrift/Shapes.h>
+
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetTracker.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+namespace {
+
+/// Trilinear sample of velocity component @a a at index-space position @a p, with the min and
+/// max of the 8 stencil values (for MacCormack clamping). Component a of voxel ijk sits at
+/// ijk - 0.5 e_a, so its samples form a lattice shifted by half a cell along a.
+template<typename AccT>
+float sampleComponent(AccT& acc, int a, Vec3d p, float* lo = nullptr, float* hi = nullptr)
+{
+    p[a] += 0.5;
+    const Coord c(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
+    const Vec3d f = p - c.asVec3d();
+    float v[2][2][2];
+    float mn = std::numeric_limits<float>::max(), mx = -mn;
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 2; ++k) {
+                v[i][j][k] = acc.getValue(c.offsetBy(i, j, k))[a];
+                mn = std::min(mn, v[i][j][k]);
+                mx = std::max(mx, v[i][j][k]);
+            }
+    if (lo) *lo = mn;
+    if (hi) *hi = mx;
+    auto lerp = [](double x, double y, double t) { return x + (y - x) * t; };
+    const double z00 = lerp(v[0][0][0], v[0][0][1], f[2]), z01 = lerp(v[0][1][0], v[0][1][1], f[2]);
+    const double z10 = lerp(v[1][0][0], v[1][0][1], f[2]), z11 = lerp(v[1][1][0], v[1][1][1], f[2]);
+    return float(lerp(lerp(z00, z01, f[1]), lerp(z10, z11, f[1]), f[0]));
+}
+
+template<typename AccT>
+Vec3d sampleVelocity(AccT& acc, const Vec3d& p)
+{
+    return Vec3d(sampleComponent(acc, 0, p), sampleComponent(acc, 1, p),
+                 sampleComponent(acc, 2, p));
+}
+
+/// Clamp an index-space point to the domain's cell centres' hull (walls and open sides alike:
+/// values beyond the domain are never trusted).
+Vec3d clampToDomain(Vec3d p, const Coord& cells)
+{
+    for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a], -0.5, cells[a] - 0.5);
+    return p;
+}
+
+/// RK2 back-trace of index position @a p over @a h = dt/dx (index units per m/s).
+template<typename AccT>
+Vec3d traceBack(AccT& vel, const Vec3d& p, double h, const Coord& cells)
+{
+    const Vec3d mid = clampToDomain(p - 0.5 * h * sampleVelocity(vel, p), cells);
+    return clampToDomain(p - h * sampleVelocity(vel, mid), cells);
+}
+
+class AdvectStage final : public Stage {
+public:
+    explicit AdvectStage(const Scene& scene)
+        : mMacCormack(scene.solver.velocityAdvection == SolverSpec::Advection::MacCormack),
+          mBand(scene.solver.maccormackBand), mExtrapolation(extrapolationCells(scene))
+    {
+    }
+    const char* name() const override { return "advect"; }
+
+    void run(SimState& s, StepContext& ctx) override
+    {
+        const double h = ctx.dt / s.voxelSize();
+        Vec3fTree::Ptr velocity = advectVelocity(s, h);
+        advectLevelSet(s, h);
+        s.velocity->setTree(velocity);
+        fitVelocityTopology(s, mExtrapolation);
+    }
+
+private:
+    /// Semi-Lagrangian advection of one velocity component field by @a h (may be negative for
+    /// the MacCormack backward step), reading @a src and writing @a dst on dst's topology.
+    static void semiLagrangian(const Vec3fTree& src, const Vec3fTree& velField, Vec3fTree& dst,
+                               double h, const Coord& cells)
+    {
+        tree::LeafManager<Vec3fTree> leaves(dst);
+        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+            tree::ValueAccessor<const Vec3fTree> vel(velField), in(src);
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                Vec3f u;
+                for (int a = 0; a < 3; ++a) {
+                    Vec3d face = it.getCoord().asVec3d();
+                    face[a] -= 0.5;
+                    u[a] = sampleComponent(in, a, traceBack(vel, face, h, cells));
+                }
+                it.setValue(u);
+            }
+        });
+    }
+
+    Vec3fTree::Ptr advectVelocity(const SimState& s, double h) const
+    {
+        const Vec3fTree& u0 = s.velocity->tree();
+        auto forward = std::make_shared<Vec3fTree>(u0);
+        semiLagrangian(u0, u0, *forward, h, s.cells);
+        if (!mMacCormack) return forward;
+
+        // Backward step from the forward result, then correct and clamp.
+        auto backward = std::make_shared<Vec3fTree>(u0);
+        semiLagrangian(*forward, u0, *backward, -h, s.cells);
+        const float bandWorld = float(mBand * s.voxelSize());
+        tree::LeafManager<Vec3fTree> leaves(*forward);
+        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+            tree::ValueAccessor<const Vec3fTree> vel(u0), back(*backward);
+            tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
+            std::unique_ptr<tree::ValueAccessor<const FloatTree>> solid;
+            if (s.collider) solid.reset(new tree::ValueAccessor<const FloatTree>(s.collider->tree()));
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const Coord ijk = it.getCoord();
+                if (std::abs(phi.getValue(ijk)) < bandWorld) continue; // first order near interface
+                if (solid && solid->getValue(ijk) < bandWorld) continue; // ... and colliders
+                Vec3f u = *it;
+                const Vec3f uOld = vel.getValue(ijk), uBack = back.getValue(ijk);
+                for (int a = 0; a < 3; ++a) {
+                    Vec3d face = ijk.asVec3d();
+                    face[a] -= 0.5;
+                    float lo, hi;
+                    sampleComponent(vel, a, traceBack(vel, face, h, s.cells), &lo, &hi);
+                    const float corrected = u[a] + 0.5f * (uOld[a] - uBack[a]);
+                    u[a] = std::clamp(corrected, lo, hi);
+                }
+                it.setValue(u);
+            }
+        });
+        return forward;
+    }
+
+    void advectLevelSet(SimState& s, double h) const
+    {
+        FloatTree& phi0 = s.surface->tree();
+        const float background = phi0.background();
+        const double maxShift = maxVelocity(*s.velocity) * std::abs(h);
+        // Grow the band by the step's displacement so the moved interface stays inside it.
+        auto phi = std::make_shared<FloatTree>(phi0);
+        tools::dilateActiveValues(*phi, int(std::ceil(maxShift)) + 1, tools::NN_FACE,
+                                  tools::IGNORE_TILES);
+        tree::LeafManager<FloatTree> leaves(*phi);
+        const Vec3fTree& u = s.velocity->tree();
+        // Liquid never exists outside the domain: phi >= distance to the domain box keeps the
+        // band closed at walls and drains liquid through open sides.
+        const double dx = s.voxelSize();
+        const BBoxd domain(Vec3d(-0.5 * dx), (s.cells.asVec3d() - Vec3d(0.5)) * dx);
+        leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
+            tree::ValueAccessor<const FloatTree> in(phi0);
+            tree::ValueAccessor<const Vec3fTree> vel(u);
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const Vec3d p = it.getCoord().asVec3d();
+                const Vec3d back = traceBack(vel, p, h, s.cells);
+                const float v = std::max(tools::BoxSampler::sample(in, back),
+                                         float(boxSignedDistance(p * dx, domain)));
+                it.setValue(std::clamp(v, -background, background));
+            }
+        });
+        s.surface->setTree(phi);
+        tools::LevelSetTracker<FloatGrid> tracker(*s.surface);
+        tracker.normalize();
+        tracker.prune();
+        tools::signedFloodFill(s.surface->tree());
+    }
+
+    bool mMacCormack;
+    int mBand;
+    int mExtrapolation;
+};
+
+} // namespace
+
+std::unique_ptr<Stage> makeAdvectStage(const Scene& scene)
+{
+    return std::make_unique<AdvectStage>(scene);
+}
+
+} // namespace spindrift
