@@ -40,6 +40,8 @@ void Simulation::buildStages()
     const auto& g = mScene.physics.gravity;
     if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
         mStages.push_back(makeForcesStage(mScene));
+    mStages.push_back(makeProjectStage(mScene));
+    mStages.push_back(makeExtrapolateStage(mScene));
 }
 
 std::vector<std::string> Simulation::stageNames() const

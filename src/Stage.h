@@ -28,5 +28,7 @@ public:
 
 std::unique_ptr<Stage> makeAdvectStage(const Scene& scene);
 std::unique_ptr<Stage> makeForcesStage(const Scene& scene);
+std::unique_ptr<Stage> makeProjectStage(const Scene& scene);
+std::unique_ptr<Stage> makeExtrapolateStage(const Scene& scene);
 
 } // namespace spindrift

@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Boundary.h
+/// @brief Classification of cells and MAC faces: liquid, air, wall, open side, collider.
+///
+/// One object per thread (it holds accessors). Solid faces carry the solid's velocity (zero for
+/// walls and static colliders). A face is solid if either cell centre is solid or if the two
+/// collider distances sum to less than a cell, which catches sheets thinner than a cell that
+/// lie between the two centres (so liquid cannot leak through them).
+#pragma once
+
+#include <spindrift/SimState.h>
+
+#include <memory>
+
+namespace spindrift {
+
+class FluidBoundary {
+public:
+    FluidBoundary(const SimState& s, const Scene& scene)
+        : mState(s), mPhi(s.surface->tree()), mDx(float(s.voxelSize()))
+    {
+        for (int i = 0; i < 6; ++i) mWall[i] = scene.domain.boundary[i] == BoundaryType::Wall;
+        if (s.collider) mSolid = std::make_unique<Acc>(s.collider->tree());
+    }
+
+    float phi(const openvdb::Coord& ijk) { return mPhi.getValue(ijk); }
+    float colliderPhi(const openvdb::Coord& ijk)
+    {
+        return mSolid ? mSolid->getValue(ijk) : std::numeric_limits<float>::max();
+    }
+
+    /// Outside the domain through a wall side.
+    bool isWall(const openvdb::Coord& ijk) const
+    {
+        for (int a = 0; a < 3; ++a) {
+            if (ijk[a] < 0 && mWall[2 * a]) return true;
+            if (ijk[a] >= mState.cells[a] && mWall[2 * a + 1]) return true;
+        }
+        return false;
+    }
+    /// Outside the domain through open sides only: pressure is zero there.
+    bool isOpenOutside(const openvdb::Coord& ijk) const
+    {
+        return !mState.inDomain(ijk) && !isWall(ijk);
+    }
+    bool isSolidCell(const openvdb::Coord& ijk)
+    {
+        return isWall(ijk) || (mSolid && mSolid->getValue(ijk) < 0);
+    }
+    bool isLiquid(const openvdb::Coord& ijk)
+    {
+        return mState.inDomain(ijk) && mPhi.getValue(ijk) < 0 &&
+               !(mSolid && mSolid->getValue(ijk) < 0);
+    }
+    /// The face on the negative @a axis side of cell @a ijk (between ijk - e_axis and ijk).
+    bool isSolidFace(const openvdb::Coord& ijk, int axis)
+    {
+        openvdb::Coord lo = ijk;
+        lo[axis] -= 1;
+        if (isWall(ijk) || isWall(lo)) return true;
+        if (!mSolid) return false;
+        const float a = mSolid->getValue(lo), b = mSolid->getValue(ijk);
+        return a < 0 || b < 0 || a + b < mDx;
+    }
+
+private:
+    using Acc = openvdb::tree::ValueAccessor<const openvdb::FloatTree>;
+    const SimState& mState;
+    Acc mPhi;
+    std::unique_ptr<Acc> mSolid;
+    bool mWall[6];
+    float mDx;
+};
+
+} // namespace spindrift

@@ -1,0 +1,131 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Extrapolate.cpp
+/// @brief `extrapolate`: carry liquid face velocities out into the band of air faces that the
+/// next advection reads, and hold solid faces at the solid's velocity.
+///
+/// Breadth-first, one layer of faces per pass (each new face takes the mean of its already known
+/// face neighbours of the same component), `extrapolationCells(scene)` passes. This is the
+/// layer-by-layer form of PhysBAM's extrapolation (reference method.md section 5.5); it never
+/// crosses solid faces, which stay at the solid velocity (zero for walls and static colliders).
+#include "../Boundary.h"
+#include "../Fields.h"
+#include "../Stage.h"
+
+#include <openvdb/tree/LeafManager.h>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+namespace {
+
+/// Per face component: bit a set = component a known. Bit 3+a: the face is solid.
+using KnownTree = Int32Tree;
+constexpr int kSolidShift = 3;
+
+class ExtrapolateStage final : public Stage {
+public:
+    explicit ExtrapolateStage(const Scene& scene)
+        : mScene(scene), mLayers(extrapolationCells(scene))
+    {
+    }
+    const char* name() const override { return "extrapolate"; }
+
+    void run(SimState& s, StepContext&) override
+    {
+        Vec3fTree& vel = s.velocity->tree();
+        KnownTree::Ptr known(new KnownTree(vel, 0, TopologyCopy()));
+        classify(s, *known);
+        for (int layer = 0; layer < mLayers; ++layer)
+            if (!sweep(vel, known)) break;
+    }
+
+private:
+    /// Faces of liquid cells are known; solid faces are known and set to the solid velocity.
+    void classify(SimState& s, KnownTree& known) const
+    {
+        tree::LeafManager<Vec3fTree> leaves(s.velocity->tree());
+        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+            FluidBoundary fb(s, mScene);
+            tree::ValueAccessor<KnownTree> k(known);
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const Coord hi = it.getCoord();
+                Vec3f u = *it;
+                int bits = 0;
+                for (int a = 0; a < 3; ++a) {
+                    Coord lo = hi;
+                    lo[a] -= 1;
+                    if (fb.isSolidFace(hi, a)) {
+                        u[a] = 0.0f;
+                        bits |= (1 << a) | (1 << (kSolidShift + a));
+                    } else if (fb.isLiquid(lo) || fb.isLiquid(hi)) {
+                        bits |= 1 << a;
+                    }
+                }
+                it.setValue(u);
+                k.setValueOnly(hi, bits);
+            }
+        });
+    }
+
+    /// One layer: unknown faces with known neighbours take their mean. False if nothing changed.
+    static bool sweep(Vec3fTree& vel, KnownTree::Ptr& known)
+    {
+        const Vec3fTree src(vel);
+        KnownTree::Ptr next(new KnownTree(*known));
+        std::atomic<bool> changed{false};
+        tree::LeafManager<Vec3fTree> leaves(vel);
+        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+            tree::ValueAccessor<const Vec3fTree> in(src);
+            tree::ValueAccessor<const KnownTree> k(*known);
+            tree::ValueAccessor<KnownTree> out(*next);
+            const auto* kLeaf = k.probeConstLeaf(leaf.origin());
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const Coord ijk = it.getCoord();
+                int bits = kLeaf ? kLeaf->getValue(it.pos()) : k.getValue(ijk);
+                if ((bits & 7) == 7) continue;
+                Vec3f u = *it;
+                int newBits = bits;
+                for (int a = 0; a < 3; ++a) {
+                    if (bits & (1 << a)) continue;
+                    double sum = 0;
+                    int count = 0;
+                    for (int d = 0; d < 3; ++d)
+                        for (int side = -1; side <= 1; side += 2) {
+                            Coord nb = ijk;
+                            nb[d] += side;
+                            const int nbBits = k.getValue(nb);
+                            // Solid faces do not spread into the air: only liquid-made values.
+                            if ((nbBits & (1 << a)) && !(nbBits & (1 << (kSolidShift + a)))) {
+                                sum += in.getValue(nb)[a];
+                                ++count;
+                            }
+                        }
+                    if (count > 0) {
+                        u[a] = float(sum / count);
+                        newBits |= 1 << a;
+                    }
+                }
+                if (newBits != bits) {
+                    it.setValue(u);
+                    out.setValueOnly(ijk, newBits);
+                    changed = true;
+                }
+            }
+        });
+        known = next;
+        return changed;
+    }
+
+    const Scene& mScene;
+    int mLayers;
+};
+
+} // namespace
+
+std::unique_ptr<Stage> makeExtrapolateStage(const Scene& scene)
+{
+    return std::make_unique<ExtrapolateStage>(scene);
+}
+
+} // namespace spindrift
