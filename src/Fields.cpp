@@ -8,7 +8,9 @@
 
 #include <tbb/parallel_reduce.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 
 namespace spindrift {
 
@@ -53,6 +55,27 @@ int extrapolationCells(const Scene& scene)
 {
     if (scene.solver.extrapolationCells > 0) return scene.solver.extrapolationCells;
     return int(std::ceil(scene.time.cfl)) + 2;
+}
+
+double liquidVolume(const SimState& s)
+{
+    BoolTree::Ptr inside = liquidCells(*s.surface, s.cells);
+    const FloatTree& phiTree = s.surface->tree();
+    const double dx = s.voxelSize();
+    // Band voxels in the domain count by fraction; interior (inactive) liquid cells count fully.
+    tree::LeafManager<const FloatTree> band(phiTree);
+    const double bandCells = tbb::parallel_reduce(
+        band.leafRange(), 0.0,
+        [&](const auto& range, double sum) {
+            for (auto leaf = range.begin(); leaf; ++leaf)
+                for (auto it = leaf->cbeginValueOn(); it; ++it)
+                    if (s.inDomain(it.getCoord()))
+                        sum += std::clamp(0.5 - double(*it) / dx, 0.0, 1.0);
+            return sum;
+        },
+        std::plus<double>());
+    inside->topologyDifference(phiTree);
+    return (bandCells + double(inside->activeVoxelCount())) * dx * dx * dx;
 }
 
 double maxVelocity(const Vec3fGrid& velocity)

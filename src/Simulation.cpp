@@ -4,7 +4,6 @@
 #include "Fields.h"
 #include "Stage.h"
 
-#include <openvdb/tools/LevelSetMeasure.h>
 
 #include <sys/resource.h>
 
@@ -113,9 +112,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         stats.stageSeconds.emplace_back(mStages[i]->name(), stageSeconds[i]);
     stats.liquidVoxels = mState.surface->activeVoxelCount();
     stats.velocityVoxels = mState.velocity->activeVoxelCount();
-    stats.liquidVolume = mState.surface->tree().empty()
-                             ? 0.0
-                             : tools::levelSetVolume(*mState.surface, /*worldSpace=*/true);
+    stats.liquidVolume = liquidVolume(mState);
     stats.wallSeconds = std::chrono::duration<double>(Clock::now() - frameStart).count();
     stats.peakMemoryMB = peakMemoryMB();
     return stats;

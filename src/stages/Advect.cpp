@@ -10,8 +10,6 @@
 #include "../Fields.h"
 #include "../Stage.h"
 
-#include <spindrift/Shapes.h>
-
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/Morphology.h>
@@ -82,6 +80,7 @@ public:
         : mMacCormack(scene.solver.velocityAdvection == SolverSpec::Advection::MacCormack),
           mBand(scene.solver.maccormackBand), mExtrapolation(extrapolationCells(scene))
     {
+        for (int i = 0; i < 6; ++i) mWalls[i] = scene.domain.boundary[i] == BoundaryType::Wall;
     }
     const char* name() const override { return "advect"; }
 
@@ -163,21 +162,40 @@ private:
                                   tools::IGNORE_TILES);
         tree::LeafManager<FloatTree> leaves(*phi);
         const Vec3fTree& u = s.velocity->tree();
-        // Liquid never exists outside the domain: phi >= distance to the domain box keeps the
-        // band closed at walls and drains liquid through open sides.
+        // Ghost cells beyond walls copy the nearest domain cell (d phi / dn = 0: the surface
+        // meets a wall at a right angle, so reinitialisation sees no corner to round off).
+        // Beyond open sides phi >= the distance past the side plane, which drains liquid.
         const double dx = s.voxelSize();
-        const BBoxd domain(Vec3d(-0.5 * dx), (s.cells.asVec3d() - Vec3d(0.5)) * dx);
+        bool wall[6], anyOpen = false;
+        for (int i = 0; i < 6; ++i) {
+            wall[i] = mWalls[i];
+            anyOpen = anyOpen || !wall[i];
+        }
         leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
             tree::ValueAccessor<const FloatTree> in(phi0);
             tree::ValueAccessor<const Vec3fTree> vel(u);
             for (auto it = leaf.beginValueOn(); it; ++it) {
-                const Vec3d p = it.getCoord().asVec3d();
-                const Vec3d back = traceBack(vel, p, h, s.cells);
-                const float v = std::max(tools::BoxSampler::sample(in, back),
-                                         float(boxSignedDistance(p * dx, domain)));
+                const Coord c = it.getCoord();
+                Coord inside = c;
+                double outside = -std::numeric_limits<double>::max();
+                for (int a = 0; a < 3; ++a) {
+                    if (c[a] < 0) {
+                        if (wall[2 * a]) inside[a] = 0;
+                        else outside = std::max(outside, -c[a] * dx);
+                    } else if (c[a] >= s.cells[a]) {
+                        if (wall[2 * a + 1]) inside[a] = s.cells[a] - 1;
+                        else outside = std::max(outside, (c[a] - s.cells[a] + 1) * dx);
+                    }
+                }
+                const Vec3d back = traceBack(vel, inside.asVec3d(), h, s.cells);
+                float v = tools::BoxSampler::sample(in, back);
+                if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
                 it.setValue(std::clamp(v, -background, background));
             }
         });
+        // Ghost values beyond the domain need only reach the band's width.
+        const int margin = int(std::ceil(kLevelSetHalfWidth)) + 1;
+        phi->clip(CoordBBox(Coord(-margin), s.cells + Coord(margin - 1)));
         s.surface->setTree(phi);
         tools::LevelSetTracker<FloatGrid> tracker(*s.surface);
         tracker.normalize();
@@ -186,6 +204,7 @@ private:
     }
 
     bool mMacCormack;
+    bool mWalls[6];
     int mBand;
     int mExtrapolation;
 };

@@ -4,7 +4,8 @@
 /// next advection reads, and hold solid faces at the solid's velocity.
 ///
 /// Breadth-first, one layer of faces per pass (each new face takes the mean of its already known
-/// face neighbours of the same component), `extrapolationCells(scene)` passes. This is the
+/// face neighbours of the same component), until the band of `extrapolationCells(scene)` cells is
+/// filled. This is the
 /// layer-by-layer form of PhysBAM's extrapolation (reference method.md section 5.5); it never
 /// crosses solid faces, which stay at the solid velocity (zero for walls and static colliders).
 #include "../Boundary.h"
@@ -36,7 +37,9 @@ public:
         Vec3fTree& vel = s.velocity->tree();
         KnownTree::Ptr known(new KnownTree(vel, 0, TopologyCopy()));
         classify(s, *known);
-        for (int layer = 0; layer < mLayers; ++layer)
+        // The velocity band is a box dilation (Chebyshev distance), the sweeps grow in city-block
+        // steps: up to 3 x layers sweeps reach every face of the band.
+        for (int layer = 0; layer < 3 * mLayers; ++layer)
             if (!sweep(vel, known)) break;
     }
 

@@ -192,18 +192,48 @@ private:
         }
         if (!precond) precond = std::make_unique<math::pcg::JacobiPreconditioner<Matrix>>(A);
         util::NullInterrupter interrupter;
-        // pcg::solve gives up when the residual doubles from its minimum (Jacobi does this on
-        // ghost-fluid systems); restarting from the current iterate continues the descent.
+        math::pcg::State st = math::pcg::solve(A, b, q, *precond, interrupter, term);
+        // pcg::solve gives up as soon as the residual doubles from its minimum, which happens on
+        // ill-conditioned but perfectly solvable systems (a pinned closed tank, Jacobi on ghost
+        // fluid). Continue from its iterate with the same matrix and preconditioner.
+        if (!st.success && st.iterations < term.iterations && q.isFinite())
+            st = continueSolve(A, b, q, *precond, term, st.iterations);
+        return st;
+    }
+
+    /// Plain preconditioned CG from the current @a q, stopping only on convergence or the
+    /// iteration cap (relative residual measured as in pcg::solve: |r|_inf / |b|_inf).
+    static math::pcg::State continueSolve(const Matrix& A, const Vector& b, Vector& q,
+                                          math::pcg::Preconditioner<double>& M,
+                                          const math::pcg::State& term, int used)
+    {
+        namespace pi = math::pcg::internal;
+        const Index32 n = A.numRows();
+        const double bNorm = b.infNorm() > 0 ? b.infNorm() : 1.0;
+        Vector r(n), z(n), p(n), Ap(n);
+        pi::computeResidual(A, q, b, r);
+        M.apply(r, z);
+        p = z;
+        double rz = r.dot(z);
         math::pcg::State st;
-        int used = 0;
-        for (int restart = 0; restart < 20; ++restart) {
-            math::pcg::State t = term;
-            t.iterations = term.iterations - used;
-            st = math::pcg::solve(A, b, q, *precond, interrupter, t);
-            used += st.iterations;
-            if (st.success || used >= term.iterations || !q.isFinite()) break;
-        }
         st.iterations = used;
+        for (; st.iterations < term.iterations; ++st.iterations) {
+            st.absoluteError = r.infNorm();
+            st.relativeError = st.absoluteError / bNorm;
+            if (st.relativeError <= term.relativeError || st.absoluteError <= term.absoluteError)
+                break;
+            A.vectorMultiply(p, Ap);
+            const double alpha = rz / p.dot(Ap);
+            pi::axpy(alpha, p, q, q);
+            pi::axpy(-alpha, Ap, r, r);
+            M.apply(r, z);
+            const double rzNew = r.dot(z);
+            pi::axpy(rzNew / rz, p, z, p);
+            rz = rzNew;
+        }
+        st.absoluteError = r.infNorm();
+        st.relativeError = st.absoluteError / bNorm;
+        st.success = st.relativeError <= term.relativeError || st.absoluteError <= term.absoluteError;
         return st;
     }
 
