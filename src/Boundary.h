@@ -3,9 +3,11 @@
 /// @brief Classification of cells and MAC faces: liquid, air, wall, open side, collider.
 ///
 /// One object per thread (it holds accessors). Solid faces carry the solid's velocity (zero for
-/// walls and static colliders). A face is solid if either cell centre is solid or if the two
-/// collider distances sum to less than a cell, which catches sheets thinner than a cell that
-/// lie between the two centres (so liquid cannot leak through them).
+/// walls and static colliders). A face is solid if either cell centre is inside the collider, or
+/// if a sheet thinner than a cell lies between the two centres: their distances sum to less than
+/// a cell and the collider's one-sided slopes along the axis point away from the face on both
+/// sides. Faces merely parallel to a nearby surface stay free, so liquid slides along colliders
+/// (free slip) but cannot leak through thin ones.
 #pragma once
 
 #include <spindrift/SimState.h>
@@ -60,7 +62,14 @@ public:
         if (isWall(ijk) || isWall(lo)) return true;
         if (!mSolid) return false;
         const float a = mSolid->getValue(lo), b = mSolid->getValue(ijk);
-        return a < 0 || b < 0 || a + b < mDx;
+        if (a < 0 || b < 0) return true;
+        if (a + b >= mDx) return false;
+        openvdb::Coord lo2 = lo, hi2 = ijk;
+        lo2[axis] -= 1;
+        hi2[axis] += 1;
+        const float slopeLo = (a - mSolid->getValue(lo2)) / mDx;  // < 0: surface ahead (+axis)
+        const float slopeHi = (mSolid->getValue(hi2) - b) / mDx;  // > 0: surface behind (-axis)
+        return slopeLo < -0.5f && slopeHi > 0.5f;
     }
 
 private:

@@ -2,6 +2,7 @@
 #include <spindrift/Estimate.h>
 
 #include <spindrift/Assets.h>
+#include <spindrift/Shapes.h>
 
 #include <unistd.h>
 
@@ -37,6 +38,7 @@ VolumeArea clippedBox(const ShapeSpec& s, const DomainSpec& d)
 
 CellEstimate estimateScene(const Scene& scene)
 {
+    rejectUnsupportedShapes(scene);
     CellEstimate est;
     const DomainSpec& d = scene.domain;
     const double dx = d.voxelSize, cell = dx * dx * dx;

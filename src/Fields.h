@@ -24,10 +24,6 @@ void fitVelocityTopology(SimState& state, int bandCells);
 /// the scene sets solver.extrapolation_cells.
 int extrapolationCells(const Scene& scene);
 
-/// Liquid volume inside the domain (m^3): each band cell counts the fraction
-/// clamp(1/2 - phi/dx, 0, 1) of its volume, each interior cell counts fully.
-double liquidVolume(const SimState& state);
-
 /// Largest |u| component magnitude over the active faces (m/s).
 double maxVelocity(const openvdb::Vec3fGrid& velocity);
 

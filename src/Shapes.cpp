@@ -23,6 +23,14 @@ double boxSignedDistance(const Vec3d& p, const BBoxd& box)
     return outside.length() + std::min(std::max(q[0], std::max(q[1], q[2])), 0.0);
 }
 
+void rejectUnsupportedShapes(const Scene& scene)
+{
+    for (const ShapeSpec& c : scene.colliders)
+        if (c.velocity[0] != 0 || c.velocity[1] != 0 || c.velocity[2] != 0)
+            throw InputError(c.jsonPath + ".velocity: moving colliders are not supported yet; "
+                                          "colliders are static (omit velocity)");
+}
+
 namespace {
 
 using LeafT = FloatTree::LeafNodeType;

@@ -23,6 +23,7 @@ math::Transform::Ptr makeSimTransform(const DomainSpec& domain)
 
 SimState makeInitialState(const Scene& scene)
 {
+    rejectUnsupportedShapes(scene);
     SimState s;
     const DomainSpec& d = scene.domain;
     s.xform = makeSimTransform(d);

@@ -199,6 +199,17 @@ TEST(Cli, VdbAssetErrorsNameFieldAndFile)
     }
 }
 
+TEST(Cli, MovingColliderIsRefusedNotIgnored)
+{
+    TempDir dir("cli");
+    const std::string scene = dir.write("m.json", tinyScene("m", 1, R"(, "colliders": [
+        { "type": "box", "min": [0.2,0,0], "max": [0.3,0.1,0.3], "velocity": [1,0,0] } ])"));
+    std::string out;
+    EXPECT_EQ(runCli({"check", scene}, out, dir.path), 2);
+    EXPECT_NE(out.find("colliders[0].velocity: moving colliders are not supported yet"),
+              std::string::npos) << out;
+}
+
 TEST(Cli, RunWritesCacheAndSaysWhere)
 {
     TempDir dir("cli");

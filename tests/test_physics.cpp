@@ -150,3 +150,180 @@ TEST(StandingWave, PeriodMatchesLinearDispersion)
     std::printf("standing wave: period %.4f s, linear theory %.4f s\n", measured, period);
     EXPECT_NEAR(measured, period, 0.03 * period);
 }
+
+namespace {
+
+/// A slab 0.1 m thick whose top face slopes down towards +x at @a degrees, as a mesh turned into
+/// a level set at 7 mm (not the simulation's voxel size), written as grid "slope".
+std::string writeSlopeAsset(const TempDir& dir, double degrees)
+{
+    const double c = std::cos(degrees * M_PI / 180), s = std::sin(degrees * M_PI / 180);
+    // Top face passes through (0.5, 0.25); local frame: u along the slope, n its normal.
+    const openvdb::Vec3d origin(0.5, 0.25, 0), u(c, -s, 0), n(s, c, 0), w(0, 0, 1);
+    std::vector<openvdb::Vec3s> pts;
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i)
+                pts.emplace_back(origin + u * (i ? 0.8 : -0.8) + n * (j ? 0.0 : -0.1) +
+                                 w * (k ? 0.3 : -0.2));
+    // Quads of the box, outward winding.
+    const std::vector<openvdb::Vec4I> quads{{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                            {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    auto xform = openvdb::math::Transform::createLinearTransform(0.007);
+    auto ls = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, pts, {}, quads, 3.0f);
+    ls->setName("slope");
+    const std::string path = (dir.path / "slope.vdb").string();
+    openvdb::io::File(path).write({ls});
+    return path;
+}
+
+/// Deepest penetration of liquid cells into the collider (m; <= 0 means none inside).
+double deepestPenetration(const SimState& s)
+{
+    auto phi = s.surface->getConstAccessor();
+    auto solid = s.collider->getConstAccessor();
+    double deepest = -1;
+    for (int i = 0; i < s.cells.x(); ++i)
+        for (int j = 0; j < s.cells.y(); ++j)
+            for (int k = 0; k < s.cells.z(); ++k) {
+                const openvdb::Coord c(i, j, k);
+                if (phi.getValue(c) < 0) deepest = std::max(deepest, -double(solid.getValue(c)));
+            }
+    return deepest;
+}
+
+openvdb::Vec3d liquidCentroid(const SimState& s)
+{
+    auto phi = s.surface->getConstAccessor();
+    openvdb::Vec3d sum(0);
+    double n = 0;
+    for (int i = 0; i < s.cells.x(); ++i)
+        for (int j = 0; j < s.cells.y(); ++j)
+            for (int k = 0; k < s.cells.z(); ++k)
+                if (phi.getValue(openvdb::Coord(i, j, k)) < 0) {
+                    sum += s.xform->indexToWorld(openvdb::Coord(i, j, k));
+                    n += 1;
+                }
+    return n > 0 ? sum / n : sum;
+}
+
+} // namespace
+
+TEST(Collider, DropSlidesOffVdbSlopeWithoutEnteringIt)
+{
+    TempDir dir("slope");
+    writeSlopeAsset(dir, 30);
+    // Drop 6 cm in radius (6 cells), its centre 8 cm above the slope surface at x = 0.3.
+    const double s30 = 0.5, c30 = std::sqrt(3.0) / 2;
+    const openvdb::Vec3d surfacePoint(0.3, 0.25 + 0.2 * std::tan(M_PI / 6), 0.04);
+    const openvdb::Vec3d centre = surfacePoint + openvdb::Vec3d(s30, c30, 0) * 0.08;
+    char liquid[256];
+    std::snprintf(liquid, sizeof(liquid),
+                  R"({"type": "sphere", "center": [%.4f, %.4f, %.4f], "radius": 0.06})",
+                  centre.x(), centre.y(), centre.z());
+    const Scene scene = loadScene(dir.write("slope.json", std::string(R"({ "name": "slope",
+        "domain": { "min": [0,0,0], "max": [1,0.6,0.08], "voxel_size": 0.01 },
+        "time": { "fps": 48, "frames": 24 },
+        "colliders": [ { "type": "vdb", "file": "slope.vdb", "grid": "slope" } ],
+        "liquid": { "initial": [ )") + liquid + "] } }"));
+    Simulation sim(scene);
+    ASSERT_TRUE(sim.state().collider);
+    const openvdb::Vec3d start = liquidCentroid(sim.state());
+    double deepest = -1;
+    for (int f = 0; f < 24; ++f) {
+        sim.advanceFrame();
+        deepest = std::max(deepest, deepestPenetration(sim.state()));
+    }
+    const openvdb::Vec3d end = liquidCentroid(sim.state());
+    std::printf("slope: centroid moved (%.3f, %.3f) m in 0.5 s, deepest cell inside %.4f m\n",
+                end.x() - start.x(), end.y() - start.y(), deepest);
+    // No liquid cell centre lies deeper in the collider than one cell (ghost band overlap).
+    EXPECT_LT(deepest, 0.02);
+    // It slides downhill: frictionless sliding for ~0.4 s at g sin 30 moves it ~0.3 m along the
+    // slope; require a third of that along x and a descent.
+    EXPECT_GT(end.x() - start.x(), 0.1);
+    EXPECT_LT(end.y() - start.y(), -0.05);
+}
+
+TEST(Collider, SheetThinnerThanACellHoldsLiquidBack)
+{
+    // A 6 mm sheet (0.3 cells) across the whole tank at x = 0.305, water behind it.
+    const Scene scene = parseScene(R"({ "name": "sheet",
+        "domain": { "min": [0,0,0], "max": [0.8,0.4,0.08], "voxel_size": 0.02 },
+        "time": { "fps": 24, "frames": 24 },
+        "colliders": [ { "type": "box", "min": [0.302,-0.1,-0.1], "max": [0.308,0.5,0.2] } ],
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.3,0.3,0.08] } ] } })",
+                                   "/");
+    Simulation sim(scene);
+    const double before = liquidVolume(sim.state());
+    for (int f = 0; f < 24; ++f) {
+        sim.advanceFrame();
+        auto phi = sim.state().surface->getConstAccessor();
+        for (int i = 16; i < 40; ++i)  // cell 16 starts at x = 0.32, beyond the sheet
+            for (int j = 0; j < 20; ++j)
+                for (int k = 0; k < 4; ++k)
+                    ASSERT_GE(phi.getValue(openvdb::Coord(i, j, k)), 0.0f)
+                        << "liquid leaked to cell " << i << "," << j << "," << k << " at frame "
+                        << f + 1;
+    }
+    // Held back, the water stays put: volume within 2 %.
+    EXPECT_NEAR(liquidVolume(sim.state()), before, 0.02 * before);
+}
+
+namespace {
+
+/// Kinetic energy per unit density (sum of face u^2 dx^3 / 2) over the domain's faces.
+double kineticEnergy(const SimState& s)
+{
+    const double dx = s.voxelSize();
+    double e = 0;
+    for (auto it = s.velocity->cbeginValueOn(); it; ++it)
+        if (s.inDomain(it.getCoord())) e += 0.5 * (*it).lengthSqr() * dx * dx * dx;
+    return e;
+}
+
+/// A closed, full, weightless tank spun up as a rigid vortex about z, run for @a frames.
+double vortexEnergyAfter(double strength, int frames, std::vector<std::string>* stages = nullptr)
+{
+    char text[600];
+    std::snprintf(text, sizeof(text), R"({ "name": "vortex",
+        "domain": { "min": [0,0,0], "max": [0.4,0.4,0.1], "voxel_size": 0.0125,
+                    "boundary": { "y+": "wall" } },
+        "time": { "fps": 24, "frames": %d },
+        "physics": { "gravity": [0,0,0], "vorticity": %g },
+        "liquid": { "initial": [ { "type": "box", "min": [-1,-1,-1], "max": [1,1,1] } ] } })",
+                  std::max(frames, 1), strength);
+    const Scene scene = parseScene(text, "/");
+    SimState state = makeInitialState(scene);
+    for (auto it = state.velocity->beginValueOn(); it; ++it) {
+        const openvdb::Coord c = it.getCoord();
+        const double dx = 0.0125;
+        // u = (-(y - 0.2), x - 0.2, 0) * 2 rad/s, sampled at each face centre.
+        const double x = (c.x() + 0.5) * dx, y = (c.y() + 0.5) * dx;
+        it.setValue(openvdb::Vec3f(float(-2 * (y - 0.2)), float(2 * (x - 0.2)), 0.0f));
+    }
+    Simulation sim(scene, std::move(state));
+    if (stages) *stages = sim.stageNames();
+    for (int f = 0; f < frames; ++f) sim.advanceFrame();
+    return kineticEnergy(sim.state());
+}
+
+} // namespace
+
+TEST(Vorticity, ConfinementKeepsMoreSwirlingEnergy)
+{
+    std::vector<std::string> plain, confined;
+    const double e0 = vortexEnergyAfter(0.0, 0);
+    const double without = vortexEnergyAfter(0.0, 12, &plain);
+    const double with = vortexEnergyAfter(2.0, 12, &confined);
+    std::printf("vortex kinetic energy: initial %.4g, after 0.5 s %.4g (eps 0) vs %.4g (eps 2)\n",
+                e0, without, with);
+    // Numerical dissipation takes energy; confinement gives some of it back, and never more
+    // than a bounded amount (the run stays stable).
+    EXPECT_LT(without, e0);
+    EXPECT_GT(with, without);
+    EXPECT_LT(with, 2 * e0);
+    // Zero strength and zero gravity build no force stage at all.
+    EXPECT_EQ(std::count(plain.begin(), plain.end(), "applyForces"), 0);
+    EXPECT_EQ(std::count(confined.begin(), confined.end(), "applyForces"), 1);
+}

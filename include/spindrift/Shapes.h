@@ -21,6 +21,9 @@ openvdb::FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes,
                                       const openvdb::math::Transform& xform, float halfWidth,
                                       const openvdb::BBoxd* clip = nullptr);
 
+/// Refuse scene features not implemented yet (moving colliders) with an InputError.
+void rejectUnsupportedShapes(const Scene& scene);
+
 /// Exact signed distance to an axis-aligned box (negative inside).
 double boxSignedDistance(const openvdb::Vec3d& p, const openvdb::BBoxd& box);
 

@@ -39,6 +39,10 @@ struct SimState {
 /// Throws InputError for unusable assets.
 SimState makeInitialState(const Scene& scene);
 
+/// Liquid volume inside the domain (m^3): each band cell counts the fraction
+/// clamp(1/2 - phi/dx, 0, 1) of its volume, each interior cell counts fully.
+double liquidVolume(const SimState& state);
+
 /// The simulation's cell-centred transform for @a domain.
 openvdb::math::Transform::Ptr makeSimTransform(const DomainSpec& domain);
 
