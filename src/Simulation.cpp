@@ -22,6 +22,17 @@ double peakMemoryMB()
     return double(usage.ru_maxrss) / 1024.0; // ru_maxrss is in kB on Linux
 }
 
+double stateMemoryMB(const SimState& s)
+{
+    double bytes = 0;
+    for (const GridBase* g : {static_cast<const GridBase*>(s.surface.get()),
+                              static_cast<const GridBase*>(s.velocity.get()),
+                              static_cast<const GridBase*>(s.pressure.get()),
+                              static_cast<const GridBase*>(s.collider.get())})
+        if (g) bytes += double(g->memUsage());
+    return bytes / 1048576.0;
+}
+
 Simulation::Simulation(const Scene& scene) : Simulation(scene, makeInitialState(scene)) {}
 
 Simulation::Simulation(const Scene& scene, SimState state)
@@ -98,6 +109,9 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         stats.pressureIterations = std::max(stats.pressureIterations, diag.pressureIterations);
         stats.pressureResidual = std::max(stats.pressureResidual, diag.pressureResidual);
         if (!diag.pressureConverged) ++stats.pressureFailures;
+        stats.pressureUnknowns = diag.pressureUnknowns;
+        stats.pressureIterationsTotal += diag.pressureIterations;
+        stats.pressureSolveSeconds += diag.pressureSolveSeconds;
         if (hasNonFinite(*mState.velocity) || hasNonFinite(*mState.surface))
             throw SimulationError("the solver produced NaN or infinite values in frame " +
                                   std::to_string(stats.frame) + ", substep " +

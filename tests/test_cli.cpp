@@ -269,3 +269,12 @@ TEST(Cli, KilledRunLeavesOnlyCompleteFrames)
         expectAllFramesReadable(dir.path / "cache");
     }
 }
+
+TEST(Cli, DefaultSceneIsValid)
+{
+    TempDir dir("cli");
+    std::string out;
+    EXPECT_EQ(runCli({"check", std::string(SPINDRIFT_SOURCE_DIR) + "/scenes/dam_break.json"}, out,
+                     dir.path), 0) << out;
+    EXPECT_NE(out.find("\"name\": \"dam_break\""), std::string::npos);
+}

@@ -257,12 +257,12 @@ TEST(SceneParse, IntegralFloatIsAcceptedForIntegerKey)
 TEST(SceneParse, NonDefaultEnumsAreRead)
 {
     const Scene s = parseScene(R"({
-        "solver": {"velocity_advection": "semi_lagrangian", "preconditioner": "jacobi"},
+        "solver": {"velocity_advection": "semi_lagrangian", "preconditioner": "ic"},
         "spray": {"coupling": "two_way"},
         "output": {"compression": "zip", "channels": []}})",
                                "/");
     EXPECT_EQ(s.solver.velocityAdvection, SolverSpec::Advection::SemiLagrangian);
-    EXPECT_EQ(s.solver.preconditioner, SolverSpec::Preconditioner::Jacobi);
+    EXPECT_EQ(s.solver.preconditioner, SolverSpec::Preconditioner::IncompleteCholesky);
     EXPECT_EQ(s.spray.coupling, SpraySpec::Coupling::TwoWay);
     EXPECT_EQ(s.output.compression, OutputSpec::Compression::Zip);
     EXPECT_TRUE(s.output.channels.empty());
@@ -393,8 +393,8 @@ TEST(SceneRoundTrip, SceneToJsonFillsInDefaultsAndAbsolutePaths)
     for (const char* key : {"\"voxel_size\": 0.02", "\"y+\": \"open\"", "\"fps\": 24",
                             "\"frames\": 48", "\"max_substeps\": 20", "\"density\": 1000",
                             "\"velocity_advection\": \"maccormack\"", "\"maccormack_band\": 3",
-                            "\"pressure_tolerance\": 1e-06", "\"pressure_max_iterations\": 500",
-                            "\"preconditioner\": \"ic\"", "\"extrapolation_cells\": 0",
+                            "\"pressure_tolerance\": 1e-06", "\"pressure_max_iterations\": 2000",
+                            "\"preconditioner\": \"jacobi\"", "\"extrapolation_cells\": 0",
                             "\"initial\": []", "\"colliders\": []", "\"coupling\": \"off\"",
                             "\"compression\": \"blosc\""}) {
         EXPECT_NE(text.find(key), std::string::npos) << key << " missing in\n" << text;

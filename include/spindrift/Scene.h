@@ -69,9 +69,11 @@ struct SolverSpec {
     Advection velocityAdvection = Advection::MacCormack;
     int maccormackBand = 3;          ///< cells near interface/colliders that fall back to SL
     double pressureTolerance = 1e-6; ///< relative residual (inf-norm) of the pressure solve
-    int pressureMaxIterations = 500;
+    int pressureMaxIterations = 2000;
     enum class Preconditioner { IncompleteCholesky, Jacobi };
-    Preconditioner preconditioner = Preconditioner::IncompleteCholesky;
+    /// Jacobi by measurement: IC(0) needs half the iterations but its triangular solves are
+    /// serial, so Jacobi solves faster on 2+ cores (see `spindrift bench`).
+    Preconditioner preconditioner = Preconditioner::Jacobi;
     int extrapolationCells = 0;      ///< 0 = automatic: ceil(cfl) + 2
 };
 

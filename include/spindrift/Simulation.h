@@ -27,6 +27,8 @@ struct SubstepDiagnostics {
     int pressureIterations = 0;
     double pressureResidual = 0;
     bool pressureConverged = true;
+    uint64_t pressureUnknowns = 0;
+    double pressureSolveSeconds = 0; ///< CG alone (assembly excluded)
 };
 
 struct FrameStats {
@@ -44,6 +46,9 @@ struct FrameStats {
     int pressureIterations = 0; ///< largest over the substeps
     double pressureResidual = 0;///< largest over the substeps
     int pressureFailures = 0;   ///< substeps whose solve did not converge
+    uint64_t pressureUnknowns = 0;   ///< liquid cells in the last solve
+    int pressureIterationsTotal = 0; ///< summed over the substeps
+    double pressureSolveSeconds = 0; ///< CG time summed over the substeps
     uint64_t sprayParticles = 0, bubbleParticles = 0;
     double peakMemoryMB = 0;    ///< peak resident set size of the process
 };
@@ -83,5 +88,8 @@ private:
 
 /// Peak resident set size of this process so far (MB).
 double peakMemoryMB();
+
+/// Memory held by the state's grids (MB).
+double stateMemoryMB(const SimState& state);
 
 } // namespace spindrift

@@ -6,6 +6,7 @@
 /// 130 interrupted (the frame in progress is discarded; finished frames stay intact).
 #include "Progress.h"
 
+#include <spindrift/Bench.h>
 #include <spindrift/Estimate.h>
 #include <spindrift/Run.h>
 #include <spindrift/Version.h>
@@ -78,6 +79,13 @@ int main(int argc, char** argv)
         ->check(CLI::PositiveNumber);
     run->add_flag("--resume", resume, "Continue from the last complete frame in the cache folder");
 
+    bool quick = false;
+    CLI::App* bench = app.add_subcommand("bench", "Measure seconds per frame, sparse scaling and "
+                                                  "CG cost; prints tables");
+    bench->add_flag("--quick", quick, "Only the 64-cell cases");
+    bench->add_option("--threads", threads, "Worker threads (default: all cores)")
+        ->check(CLI::PositiveNumber);
+
     CLI::App* check = app.add_subcommand("check", "Validate a scene, print it resolved, estimate cost");
     check->add_option("scene", scenePath, "Scene file")->required();
 
@@ -104,6 +112,12 @@ int main(int argc, char** argv)
 
     std::optional<tbb::global_control> threadLimit;
     if (threads > 0) threadLimit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+
+    if (*bench) {
+        BenchOptions options;
+        options.quick = quick;
+        return runBenchmarks(options);
+    }
 
     cli::Progress progress;
     try {

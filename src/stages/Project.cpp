@@ -25,6 +25,7 @@
 #include <openvdb/util/NullInterrupter.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <deque>
 
@@ -117,7 +118,11 @@ public:
         fixNeumannBodies(A, b, dirichlet);
 
         Vector q{Index32(n), 0.0};
+        const auto t0 = std::chrono::steady_clock::now();
         const math::pcg::State st = solve(A, b, q);
+        ctx.diag.pressureSolveSeconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        ctx.diag.pressureUnknowns = n;
         ctx.diag.pressureIterations = st.iterations;
         ctx.diag.pressureResidual = st.relativeError;
         ctx.diag.pressureConverged = st.success;

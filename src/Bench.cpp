@@ -1,0 +1,126 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <spindrift/Bench.h>
+
+#include <spindrift/Simulation.h>
+
+#include <chrono>
+#include <map>
+#include <string>
+
+namespace spindrift {
+
+namespace {
+
+/// The default scene's dam break with @a cells across x, in a domain @a scale times larger per
+/// axis (the liquid is the same; only the empty box grows).
+Scene damBreak(int cells, double scale, int frames)
+{
+    char text[1024];
+    const double dx = 1.6 / cells;
+    std::snprintf(text, sizeof(text), R"({ "name": "bench_dam",
+        "domain": { "min": [0,0,0], "max": [%g,%g,%g], "voxel_size": %.17g },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.4,0.4] } ] } })",
+                  1.6 * scale, 0.6 * scale, 0.4 * scale, dx, frames);
+    return parseScene(text, "/");
+}
+
+/// A cube of @a cells^3 liquid cells in a tank open at the top, for the CG measurements.
+Scene liquidCube(int cells, const char* preconditioner)
+{
+    char text[1024];
+    const double dx = 1.0 / cells;
+    std::snprintf(text, sizeof(text), R"({ "name": "bench_cg",
+        "domain": { "min": [0,0,0], "max": [1,%.17g,1], "voxel_size": %.17g },
+        "time": { "fps": 1000, "frames": 1 },
+        "solver": { "preconditioner": "%s", "pressure_tolerance": 1e-6,
+                    "pressure_max_iterations": 20000 },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [1,1,1] } ] } })",
+                  1.0 + 4 * dx, dx, preconditioner);
+    return parseScene(text, "/");
+}
+
+struct DamResult {
+    double secondsPerFrame = 0, stateMB = 0;
+    uint64_t liquidVoxels = 0;
+    std::map<std::string, double> stageShare;
+    std::vector<std::string> stageOrder;
+};
+
+DamResult runDam(int cells, double scale, int frames)
+{
+    const Scene scene = damBreak(cells, scale, frames);
+    Simulation sim(scene);
+    DamResult r;
+    double total = 0;
+    std::map<std::string, double> stage;
+    for (int f = 0; f < frames; ++f) {
+        const FrameStats st = sim.advanceFrame();
+        total += st.wallSeconds;
+        for (const auto& [name, sec] : st.stageSeconds) {
+            if (!stage.count(name)) r.stageOrder.push_back(name);
+            stage[name] += sec;
+        }
+        r.liquidVoxels = st.liquidVoxels + st.velocityVoxels;
+    }
+    r.secondsPerFrame = total / frames;
+    for (const auto& [name, sec] : stage) r.stageShare[name] = 100.0 * sec / total;
+    r.stateMB = stateMemoryMB(sim.state());
+    return r;
+}
+
+} // namespace
+
+int runBenchmarks(const BenchOptions& options, std::FILE* out)
+{
+    const int frames = 6;
+    std::fprintf(out, "## Dam break (default scene geometry), %d frames at 24 fps, wall time\n\n",
+                 frames);
+    std::fprintf(out, "| cells across | s/frame | state MB | advect %% | forces %% | project %% | "
+                      "extrapolate %% |\n|---|---|---|---|---|---|---|\n");
+    std::vector<int> sizes{64};
+    if (!options.quick) sizes.push_back(128);
+    for (int n : sizes) {
+        const DamResult r = runDam(n, 1.0, frames);
+        auto share = [&](const char* s) { return r.stageShare.count(s) ? r.stageShare.at(s) : 0.0; };
+        std::fprintf(out, "| %d | %.3f | %.1f | %.0f | %.0f | %.0f | %.0f |\n", n,
+                     r.secondsPerFrame, r.stateMB, share("advect"), share("applyForces"),
+                     share("project"), share("extrapolate"));
+        std::fflush(out);
+    }
+
+    std::fprintf(out, "\n## Sparse scaling: the same water in a domain of 8x the box volume "
+                      "(64 cells across the tight box)\n\n");
+    // Run both after the tables above so neither pays the process's warm-up.
+    const DamResult tight = runDam(64, 1.0, frames);
+    const DamResult wide = runDam(64, 2.0, frames);
+    std::fprintf(out, "| domain | s/frame | state MB | active voxels |\n|---|---|---|---|\n");
+    std::fprintf(out, "| tight | %.3f | %.1f | %llu |\n", tight.secondsPerFrame, tight.stateMB,
+                 (unsigned long long)tight.liquidVoxels);
+    std::fprintf(out, "| 8x volume | %.3f | %.1f | %llu |\n", wide.secondsPerFrame, wide.stateMB,
+                 (unsigned long long)wide.liquidVoxels);
+    std::fprintf(out, "| ratio | %.2f | %.2f | |\n\n", wide.secondsPerFrame / tight.secondsPerFrame,
+                 wide.stateMB / tight.stateMB);
+
+    std::fprintf(out, "## Pressure CG to 1e-6 relative residual (|r|inf/|b|inf), liquid cube, "
+                      "open top\n\n");
+    std::fprintf(out, "| liquid cells | preconditioner | iterations | solve s | ns / iteration / "
+                      "cell |\n|---|---|---|---|---|\n");
+    std::vector<int> cubes{64};
+    if (!options.quick) cubes.push_back(128);
+    for (int n : cubes)
+        for (const char* pc : {"ic", "jacobi"}) {
+            Simulation sim(liquidCube(n, pc));
+            const FrameStats st = sim.advanceFrame();
+            const double perIt = st.pressureSolveSeconds /
+                                 std::max(1, st.pressureIterationsTotal) /
+                                 double(std::max<uint64_t>(1, st.pressureUnknowns)) * 1e9;
+            std::fprintf(out, "| %llu (%d^3) | %s | %d | %.2f | %.1f |\n",
+                         (unsigned long long)st.pressureUnknowns, n, pc,
+                         st.pressureIterationsTotal, st.pressureSolveSeconds, perIt);
+            std::fflush(out);
+        }
+    return 0;
+}
+
+} // namespace spindrift
