@@ -5,6 +5,7 @@
 #include <spindrift/Version.h>
 
 #include "Fields.h"
+#include "PointsIO.h"
 
 #include <openvdb/io/File.h>
 #include <openvdb/tree/LeafManager.h>
@@ -128,6 +129,10 @@ void writeFrame(const Scene& scene, const SimState& state, const std::string& di
             FloatGrid::Ptr g = state.pressure->deepCopy();
             g->setName("pressure");
             grids.push_back(g);
+        } else if (channel == "spray" || channel == "bubbles") {
+            const ParticleKind k = channel == "spray" ? ParticleKind::Spray : ParticleKind::Bubble;
+            grids.push_back(toPointsGrid(state.particles, *state.xform, channel,
+                                         [k](ParticleKind x) { return x == k; }, false));
         } else if (channel == "collider" && state.collider) {
             FloatGrid::Ptr g = state.collider->deepCopy();
             g->setName("collider");
@@ -152,7 +157,10 @@ void writeCheckpoint(const Scene& scene, const SimState& state, const std::strin
     add(state.velocity->deepCopy(), "vel_mac");
     if (state.pressure) add(state.pressure->deepCopy(), "pressure");
     if (state.collider) add(state.collider->deepCopy(), "collider");
+    grids.push_back(toPointsGrid(state.particles, *state.xform, "particles",
+                                 [](ParticleKind) { return true; }, true));
     MetaMap meta = fileMetadata(scene, state);
+    meta.insertMeta("last_reseed_frame", Int32Metadata(state.lastReseedFrame));
     meta.insertMeta("scene_fingerprint", StringMetadata(sceneFingerprint(scene)));
     meta.insertMeta("cells", Vec3IMetadata(Vec3i(state.cells.x(), state.cells.y(),
                                                  state.cells.z())));
@@ -185,6 +193,11 @@ SimState readCheckpoint(const Scene& scene, const std::string& dir)
     if (file.hasGrid("pressure")) s.pressure = gridPtrCast<FloatGrid>(file.readGrid("pressure"));
     if (file.hasGrid("collider")) s.collider = gridPtrCast<FloatGrid>(file.readGrid("collider"));
     s.xform = s.surface->transform().copy();
+    s.lastReseedFrame = meta->metaValue<int32_t>("last_reseed_frame");
+    if (file.hasGrid("particles")) {
+        s.particles = fromPointsGrid(*gridPtrCast<points::PointDataGrid>(file.readGrid("particles")));
+        s.particles.sortByLeaf(*s.xform);
+    }
     file.close();
     return s;
 }

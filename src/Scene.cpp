@@ -350,6 +350,14 @@ std::string getString(const std::string& path, const Json& obj, const std::strin
     return v->get<std::string>();
 }
 
+bool getBool(const std::string& path, const Json& obj, const std::string& key, bool def)
+{
+    const Json* v = find(obj, key);
+    if (!v) return def;
+    if (!v->is_boolean()) failValue(child(path, key), "expected true or false", *v);
+    return v->get<bool>();
+}
+
 /// One row of a name <-> enum value table.
 template<typename E>
 struct Named {
@@ -515,6 +523,20 @@ PhysicsSpec parsePhysics(const Json& root)
     return p;
 }
 
+PlsSpec parsePls(const Json& root)
+{
+    const std::string path = "particle_level_set";
+    const Json& j = getObject("", root, path,
+                              {"enabled", "particles_per_cell", "reseed_frames",
+                               "removed_particles"});
+    PlsSpec s;
+    s.enabled = getBool(path, j, "enabled", s.enabled);
+    s.particlesPerCell = getInt(path, j, "particles_per_cell", s.particlesPerCell, kAtLeastOne);
+    s.reseedFrames = getInt(path, j, "reseed_frames", s.reseedFrames, kNonNegative);
+    s.removedParticles = getBool(path, j, "removed_particles", s.removedParticles);
+    return s;
+}
+
 SolverSpec parseSolver(const Json& root)
 {
     const std::string path = "solver";
@@ -639,8 +661,8 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
 Scene parseTree(const Json& root, const std::string& baseDir)
 {
     if (!root.is_object()) failValue("", "expected an object", root);
-    checkUnknownKeys(root, "", {"name", "domain", "time", "physics", "solver", "liquid",
-                                "colliders", "spray", "output"});
+    checkUnknownKeys(root, "", {"name", "domain", "time", "physics", "solver",
+                                "particle_level_set", "liquid", "colliders", "spray", "output"});
     Scene scene;
     scene.baseDir = absolutePath(baseDir);
     const fs::path base(scene.baseDir);
@@ -649,6 +671,7 @@ Scene parseTree(const Json& root, const std::string& baseDir)
     scene.time = parseTime(root);
     scene.physics = parsePhysics(root);
     scene.solver = parseSolver(root);
+    scene.pls = parsePls(root);
     const Json& liquid = getObject("", root, "liquid", {"initial"});
     scene.liquid.initial = parseShapes("liquid.initial", find(liquid, "initial"), base);
     scene.colliders = parseShapes("colliders", find(root, "colliders"), base);
@@ -757,6 +780,10 @@ std::string sceneToJson(const Scene& scene)
                    {"preconditioner", nameOf(s.preconditioner, kPreconditionerNames)},
                    {"extrapolation_cells", s.extrapolationCells}};
 
+    j["particle_level_set"] = {{"enabled", scene.pls.enabled},
+                               {"particles_per_cell", scene.pls.particlesPerCell},
+                               {"reseed_frames", scene.pls.reseedFrames},
+                               {"removed_particles", scene.pls.removedParticles}};
     j["liquid"] = {{"initial", shapesToJson(scene.liquid.initial)}};
     j["colliders"] = shapesToJson(scene.colliders);
     j["spray"] = {{"coupling", nameOf(scene.spray.coupling, kCouplingNames)}};

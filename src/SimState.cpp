@@ -4,6 +4,7 @@
 #include <spindrift/Shapes.h>
 
 #include "Fields.h"
+#include "ParticleLevelSet.h"
 
 #include <openvdb/tools/Interpolation.h>
 
@@ -23,6 +24,7 @@ math::Transform::Ptr makeSimTransform(const DomainSpec& domain)
 
 SimState makeInitialState(const Scene& scene)
 {
+    openvdb::initialize();  // registers the grid and attribute types the cache writes
     rejectUnsupportedShapes(scene);
     SimState s;
     const DomainSpec& d = scene.domain;
@@ -31,7 +33,27 @@ SimState makeInitialState(const Scene& scene)
         s.cells[a] = int(std::lround((d.max[a] - d.min[a]) / d.voxelSize));
     const BBoxd domainBox(Vec3d(d.min[0], d.min[1], d.min[2]), Vec3d(d.max[0], d.max[1], d.max[2]));
 
-    s.surface = unionOfShapes(scene.liquid.initial, *s.xform, kLevelSetHalfWidth, &domainBox);
+    // A liquid box that reaches a wall is extended through it (and the domain clip is pushed
+    // out at walls), so walls are never mistaken for a liquid surface: the level set meets a
+    // wall at a right angle, as the advection's ghost cells keep it. Open sides clip.
+    const double pad = (kLevelSetHalfWidth + 2) * d.voxelSize;
+    std::vector<ShapeSpec> liquid = scene.liquid.initial;
+    BBoxd clip = domainBox;
+    for (int a = 0; a < 3; ++a) {
+        if (d.boundary[2 * a] == BoundaryType::Wall) {
+            clip.min()[a] -= pad;
+            for (ShapeSpec& shape : liquid)
+                if (shape.type == ShapeSpec::Type::Box && shape.min[a] <= d.min[a])
+                    shape.min[a] = d.min[a] - pad;
+        }
+        if (d.boundary[2 * a + 1] == BoundaryType::Wall) {
+            clip.max()[a] += pad;
+            for (ShapeSpec& shape : liquid)
+                if (shape.type == ShapeSpec::Type::Box && shape.max[a] >= d.max[a])
+                    shape.max[a] = d.max[a] + pad;
+        }
+    }
+    s.surface = unionOfShapes(liquid, *s.xform, kLevelSetHalfWidth, &clip);
     s.surface->setName("surface");
     if (!scene.colliders.empty()) {
         s.collider = unionOfShapes(scene.colliders, *s.xform, kLevelSetHalfWidth);
@@ -56,6 +78,11 @@ SimState makeInitialState(const Scene& scene)
             }
             it.setValue(u);
         }
+    }
+    if (scene.pls.enabled) {
+        seedMarkers(*s.surface, CoordBBox(Coord(0), s.cells - Coord(1)), s.particles,
+                    PlsSettings::fromScene(scene), /*seed=*/0);
+        s.particles.sortByLeaf(*s.xform);
     }
     s.pressure = FloatGrid::create(0.0f);
     s.pressure->setTransform(s.xform->copy());

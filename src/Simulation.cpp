@@ -46,7 +46,9 @@ Simulation::~Simulation() = default;
 /// The substep, top to bottom. A stage the scene does not need is not built at all.
 void Simulation::buildStages()
 {
+    if (mScene.pls.enabled) mStages.push_back(makeAdvectParticlesStage(mScene));
     mStages.push_back(makeAdvectStage(mScene));
+    if (mScene.pls.enabled) mStages.push_back(makeCorrectLevelSetStage(mScene));
     const auto& g = mScene.physics.gravity;
     if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
         mStages.push_back(makeForcesStage(mScene));
@@ -125,6 +127,10 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     for (size_t i = 0; i < mStages.size(); ++i)
         stats.stageSeconds.emplace_back(mStages[i]->name(), stageSeconds[i]);
     stats.liquidVoxels = mState.surface->activeVoxelCount();
+    stats.markerParticles = mState.particles.count(ParticleKind::Negative) +
+                            mState.particles.count(ParticleKind::Positive);
+    stats.sprayParticles = mState.particles.count(ParticleKind::Spray);
+    stats.bubbleParticles = mState.particles.count(ParticleKind::Bubble);
     stats.velocityVoxels = mState.velocity->activeVoxelCount();
     stats.liquidVolume = liquidVolume(mState);
     stats.wallSeconds = std::chrono::duration<double>(Clock::now() - frameStart).count();

@@ -30,5 +30,7 @@ std::unique_ptr<Stage> makeAdvectStage(const Scene& scene);
 std::unique_ptr<Stage> makeForcesStage(const Scene& scene);
 std::unique_ptr<Stage> makeProjectStage(const Scene& scene);
 std::unique_ptr<Stage> makeExtrapolateStage(const Scene& scene);
+std::unique_ptr<Stage> makeAdvectParticlesStage(const Scene& scene);
+std::unique_ptr<Stage> makeCorrectLevelSetStage(const Scene& scene);
 
 } // namespace spindrift

@@ -79,7 +79,10 @@ TEST(Cache, FramesCarryNamedGridsClassesTransformAndMetadata)
         auto surface = gridNamed<openvdb::FloatGrid>(*grids, "surface");
         auto vel = gridNamed<openvdb::Vec3fGrid>(*grids, "vel");
         auto mac = gridNamed<openvdb::Vec3fGrid>(*grids, "vel_mac");
-        ASSERT_TRUE(surface && vel && mac);
+        auto pressure = gridNamed<openvdb::FloatGrid>(*grids, "pressure");
+        ASSERT_TRUE(surface && vel && mac && pressure);
+        EXPECT_GT(pressure->activeVoxelCount(), 0u);  // on the liquid cells
+        EXPECT_EQ(gridNamed<openvdb::FloatGrid>(*grids, "collider"), nullptr); // not requested
         EXPECT_EQ(surface->getGridClass(), openvdb::GRID_LEVEL_SET);
         EXPECT_EQ(mac->getGridClass(), openvdb::GRID_STAGGERED);
         EXPECT_NE(vel->getGridClass(), openvdb::GRID_STAGGERED);

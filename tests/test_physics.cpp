@@ -68,6 +68,25 @@ TEST(Hydrostatic, StillWaterStaysStillAndFloorPressureIsRhoGH)
     }
 }
 
+TEST(Hydrostatic, SeparateBodiesEachGetTheirOwnDepth)
+{
+    // Two pools of 0.1 m and 0.25 m depth split by a wall collider: two bodies in one solve.
+    const Scene scene = parseScene(R"({ "name": "pools",
+        "domain": { "min": [0,0,0], "max": [0.4,0.4,0.1], "voxel_size": 0.025 },
+        "time": { "fps": 24, "frames": 24 },
+        "colliders": [ { "type": "box", "min": [0.175,-1,-1], "max": [0.225,1,1] } ],
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.175,0.1,0.1] },
+                                 { "type": "box", "min": [0.225,0,0], "max": [0.4,0.25,0.1] } ] } })",
+                                   "/");
+    Simulation sim(scene);
+    for (int f = 0; f < 24; ++f) sim.advanceFrame();
+    EXPECT_LT(maxLiquidVelocity(sim.state()), 1e-3);
+    auto p = sim.state().pressure->getConstAccessor();
+    const double half = 1000 * kG * 0.0125;  // from the bottom cell centre to the floor
+    EXPECT_NEAR(p.getValue(openvdb::Coord(2, 0, 1)) + half, 1000 * kG * 0.1, 0.02 * 981);
+    EXPECT_NEAR(p.getValue(openvdb::Coord(13, 0, 1)) + half, 1000 * kG * 0.25, 0.02 * 2452.5);
+}
+
 TEST(Hydrostatic, ClosedFullTankIsSolvedDespiteSingularSystem)
 {
     // No free surface and walls everywhere: the pressure is defined up to a constant only.

@@ -77,6 +77,14 @@ struct SolverSpec {
     int extrapolationCells = 0;      ///< 0 = automatic: ceil(cfl) + 2
 };
 
+/// Particle level set (issue 4). Keys live under "particle_level_set".
+struct PlsSpec {
+    bool enabled = true;          ///< false: plain level set, no particle work at all
+    int particlesPerCell = 32;    ///< markers per band cell (16 suits one-cell-thick slabs)
+    int reseedFrames = 20;        ///< reseed every N frames (0 = never)
+    bool removedParticles = true; ///< escaped markers become spray and bubbles
+};
+
 struct LiquidSpec {
     std::vector<ShapeSpec> initial;
 };
@@ -101,6 +109,7 @@ struct Scene {
     TimeSpec time;
     PhysicsSpec physics;
     SolverSpec solver;
+    PlsSpec pls;
     LiquidSpec liquid;
     std::vector<ShapeSpec> colliders;
     SpraySpec spray;

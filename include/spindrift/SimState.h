@@ -8,6 +8,7 @@
 /// velocity on the cell's *negative* d-face (at world `min + ijk*dx` along d).
 #pragma once
 
+#include <spindrift/Particles.h>
 #include <spindrift/Scene.h>
 
 #include <openvdb/openvdb.h>
@@ -23,6 +24,8 @@ struct SimState {
     openvdb::Vec3fGrid::Ptr velocity;     ///< MAC face velocity (m/s), GRID_STAGGERED
     openvdb::FloatGrid::Ptr pressure;     ///< pressure (Pa) on liquid cells from the last solve
     openvdb::FloatGrid::Ptr collider;     ///< collider level set (phi < 0 solid); null: none
+    ParticleSet particles;                ///< markers, spray and bubbles (empty: no PLS)
+    int lastReseedFrame = 0;              ///< frame of the last particle reseed
     double time = 0;                      ///< simulated seconds
     int frame = 0;                        ///< number of completed frames
 

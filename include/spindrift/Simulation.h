@@ -49,7 +49,7 @@ struct FrameStats {
     uint64_t pressureUnknowns = 0;   ///< liquid cells in the last solve
     int pressureIterationsTotal = 0; ///< summed over the substeps
     double pressureSolveSeconds = 0; ///< CG time summed over the substeps
-    uint64_t sprayParticles = 0, bubbleParticles = 0;
+    uint64_t markerParticles = 0, sprayParticles = 0, bubbleParticles = 0;
     double peakMemoryMB = 0;    ///< peak resident set size of the process
 };
 

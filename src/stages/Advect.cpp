@@ -8,6 +8,7 @@
 /// semi-Lagrangian (Losasso et al. 2008, section III). Level set: semi-Lagrangian with an RK2
 /// trace on a band dilated by the step's displacement, then reinitialised to |grad phi| = 1.
 #include "../Fields.h"
+#include "../MacSampler.h"
 #include "../Stage.h"
 
 #include <openvdb/tools/Interpolation.h>
@@ -24,39 +25,6 @@ namespace spindrift {
 using namespace openvdb;
 
 namespace {
-
-/// Trilinear sample of velocity component @a a at index-space position @a p, with the min and
-/// max of the 8 stencil values (for MacCormack clamping). Component a of voxel ijk sits at
-/// ijk - 0.5 e_a, so its samples form a lattice shifted by half a cell along a.
-template<typename AccT>
-float sampleComponent(AccT& acc, int a, Vec3d p, float* lo = nullptr, float* hi = nullptr)
-{
-    p[a] += 0.5;
-    const Coord c(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
-    const Vec3d f = p - c.asVec3d();
-    float v[2][2][2];
-    float mn = std::numeric_limits<float>::max(), mx = -mn;
-    for (int i = 0; i < 2; ++i)
-        for (int j = 0; j < 2; ++j)
-            for (int k = 0; k < 2; ++k) {
-                v[i][j][k] = acc.getValue(c.offsetBy(i, j, k))[a];
-                mn = std::min(mn, v[i][j][k]);
-                mx = std::max(mx, v[i][j][k]);
-            }
-    if (lo) *lo = mn;
-    if (hi) *hi = mx;
-    auto lerp = [](double x, double y, double t) { return x + (y - x) * t; };
-    const double z00 = lerp(v[0][0][0], v[0][0][1], f[2]), z01 = lerp(v[0][1][0], v[0][1][1], f[2]);
-    const double z10 = lerp(v[1][0][0], v[1][0][1], f[2]), z11 = lerp(v[1][1][0], v[1][1][1], f[2]);
-    return float(lerp(lerp(z00, z01, f[1]), lerp(z10, z11, f[1]), f[0]));
-}
-
-template<typename AccT>
-Vec3d sampleVelocity(AccT& acc, const Vec3d& p)
-{
-    return Vec3d(sampleComponent(acc, 0, p), sampleComponent(acc, 1, p),
-                 sampleComponent(acc, 2, p));
-}
 
 /// Clamp an index-space point to the domain's cell centres' hull (walls and open sides alike:
 /// values beyond the domain are never trusted).

@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file MacSampler.h
+/// @brief Trilinear sampling of the staggered MAC velocity (one per thread: holds an accessor).
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace spindrift {
+
+/// Trilinear sample of velocity component @a a at index-space position @a p, with the min and
+/// max of the 8 stencil values (for MacCormack clamping). Component a of voxel ijk sits at
+/// ijk - 0.5 e_a, so its samples form a lattice shifted by half a cell along a.
+template<typename AccT>
+float sampleComponent(AccT& acc, int a, openvdb::Vec3d p, float* lo = nullptr,
+                      float* hi = nullptr)
+{
+    p[a] += 0.5;
+    const openvdb::Coord c(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
+    const openvdb::Vec3d f = p - c.asVec3d();
+    float v[2][2][2];
+    float mn = std::numeric_limits<float>::max(), mx = -mn;
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 2; ++k) {
+                v[i][j][k] = acc.getValue(c.offsetBy(i, j, k))[a];
+                mn = std::min(mn, v[i][j][k]);
+                mx = std::max(mx, v[i][j][k]);
+            }
+    if (lo) *lo = mn;
+    if (hi) *hi = mx;
+    auto lerp = [](double x, double y, double t) { return x + (y - x) * t; };
+    const double z00 = lerp(v[0][0][0], v[0][0][1], f[2]), z01 = lerp(v[0][1][0], v[0][1][1], f[2]);
+    const double z10 = lerp(v[1][0][0], v[1][0][1], f[2]), z11 = lerp(v[1][1][0], v[1][1][1], f[2]);
+    return float(lerp(lerp(z00, z01, f[1]), lerp(z10, z11, f[1]), f[0]));
+}
+
+/// Full velocity at index-space position @a p.
+template<typename AccT>
+openvdb::Vec3d sampleVelocity(AccT& acc, const openvdb::Vec3d& p)
+{
+    return openvdb::Vec3d(sampleComponent(acc, 0, p), sampleComponent(acc, 1, p),
+                          sampleComponent(acc, 2, p));
+}
+
+/// World-space sampler of a MAC grid: `Vec3f operator()(const Vec3f& world)`.
+class MacSampler {
+public:
+    explicit MacSampler(const openvdb::Vec3fGrid& mac)
+        : mAcc(mac.tree()), mXform(&mac.transform())
+    {
+    }
+    openvdb::Vec3f operator()(const openvdb::Vec3f& world)
+    {
+        return openvdb::Vec3f(sampleVelocity(mAcc, mXform->worldToIndex(openvdb::Vec3d(world))));
+    }
+
+private:
+    openvdb::tree::ValueAccessor<const openvdb::Vec3fTree> mAcc;
+    const openvdb::math::Transform* mXform;
+};
+
+} // namespace spindrift

@@ -1,0 +1,263 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "ParticleLevelSet.h"
+
+#include <openvdb/tools/LevelSetTracker.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <random>
+#include <unordered_map>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+PlsSettings PlsSettings::fromScene(const Scene& scene)
+{
+    PlsSettings s;
+    s.particlesPerCell = scene.pls.particlesPerCell;
+    s.removal = scene.pls.removedParticles;
+    return s;
+}
+
+namespace {
+
+using Accessor = FloatGrid::ConstAccessor;
+
+float sampleWorld(Accessor& acc, const math::Transform& xform, const Vec3f& x)
+{
+    return tools::BoxSampler::sample(acc, xform.worldToIndex(Vec3d(x)));
+}
+
+/// Unit normal of phi at world x (central differences of the trilinear field).
+Vec3f normalAt(Accessor& acc, const math::Transform& xform, const Vec3f& x)
+{
+    const Vec3d p = xform.worldToIndex(Vec3d(x));
+    Vec3d g;
+    for (int a = 0; a < 3; ++a) {
+        Vec3d lo = p, hi = p;
+        lo[a] -= 0.5;
+        hi[a] += 0.5;
+        g[a] = tools::BoxSampler::sample(acc, hi) - tools::BoxSampler::sample(acc, lo);
+    }
+    const double len = g.length();
+    return len > 1e-12 ? Vec3f(g / len) : Vec3f(0.0f);
+}
+
+uint64_t hashCell(const Coord& c, uint64_t seed)
+{
+    uint64_t h = seed * 0x9E3779B97F4A7C15ull;
+    for (int a = 0; a < 3; ++a) {
+        h ^= uint64_t(uint32_t(c[a])) + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+        h *= 0xBF58476D1CE4E5B9ull;
+    }
+    return h ^ (h >> 31);
+}
+
+/// Markers per cell (index-space cell containing each marker).
+std::unordered_map<Coord, int> markerCounts(const ParticleSet& p, const math::Transform& xform)
+{
+    std::unordered_map<Coord, int> counts;
+    for (size_t i = 0; i < p.size(); ++i)
+        if (isMarker(p.kind[i])) ++counts[xform.worldToIndexCellCentered(p.position[i])];
+    return counts;
+}
+
+} // namespace
+
+void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& particles,
+                 const PlsSettings& s, uint64_t seed)
+{
+    const math::Transform& xform = phi.transform();
+    const double dx = xform.voxelSize()[0];
+    const float band = float(s.bandCells * dx), rMin = float(s.radiusMin * dx),
+                rMax = float(s.radiusMax * dx);
+    const auto counts = markerCounts(particles, xform);
+
+    tree::LeafManager<const FloatTree> leaves(phi.tree());
+    std::vector<ParticleSet> perLeaf(leaves.leafCount());
+    leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t n) {
+        Accessor acc(phi.tree());
+        ParticleSet& out = perLeaf[n];
+        for (auto it = leaf.cbeginValueOn(); it; ++it) {
+            if (std::abs(*it) > band + 0.5f * float(dx) * 1.733f) continue; // cell misses band
+            const Coord c = it.getCoord();
+            if (!cells.isInside(c)) continue;  // ghost cells beyond the domain get none
+            auto found = counts.find(c);
+            const int have = found == counts.end() ? 0 : found->second;
+            if (have >= s.particlesPerCell) continue;
+            std::mt19937_64 rng(hashCell(c, seed));
+            std::uniform_real_distribution<float> unit(-0.5f, 0.5f), goal01(0.0f, 1.0f);
+            int added = 0;
+            for (int attempt = 0; attempt < 3 * s.particlesPerCell &&
+                                  have + added < s.particlesPerCell; ++attempt) {
+                Vec3f x(xform.indexToWorld(c.asVec3d() +
+                                           Vec3d(unit(rng), unit(rng), unit(rng))));
+                float d = sampleWorld(acc, xform, x);
+                const float side = d < 0 ? -1.0f : 1.0f;
+                const float target = side * (rMin + goal01(rng) * (band - rMin));
+                // Attraction: step along the normal towards the target distance.
+                float lambda = 1.0f;
+                for (int k = 0; k < 15 && std::abs(d - target) > 0.01f * float(dx); ++k) {
+                    const Vec3f next = x + lambda * (target - d) * normalAt(acc, xform, x);
+                    const float dn = sampleWorld(acc, xform, next);
+                    if (side * dn < 0 || side * dn > band) {
+                        lambda *= 0.5f;
+                        continue;
+                    }
+                    x = next;
+                    d = dn;
+                }
+                if (side * d < rMin * 0.5f || side * d > band) continue;
+                if (xform.worldToIndexCellCentered(x) != c) continue; // left its cell
+                out.add(x, Vec3f(0.0f), std::clamp(side * d, rMin, rMax),
+                        side < 0 ? ParticleKind::Negative : ParticleKind::Positive);
+                ++added;
+            }
+        }
+    });
+    // Ids in leaf order: the same seeding whatever the thread schedule.
+    for (ParticleSet& leafSet : perLeaf)
+        for (size_t i = 0; i < leafSet.size(); ++i)
+            particles.add(leafSet.position[i], leafSet.velocity[i], leafSet.radius[i],
+                          leafSet.kind[i]);
+}
+
+size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p)
+{
+    const math::Transform& xform = phi.transform();
+    // phi+ and phi- per touched cell, starting from phi.
+    std::unordered_map<Coord, std::pair<float, float>> touched;
+    Accessor acc(phi.tree());
+    size_t escaped = 0;
+    for (size_t i = 0; i < p.size(); ++i) {
+        if (!isMarker(p.kind[i])) continue;
+        const float side = sideOf(p.kind[i]);
+        const Vec3f& x = p.position[i];
+        if (-side * sampleWorld(acc, xform, x) <= p.radius[i]) continue; // not escaped
+        ++escaped;
+        const Vec3d ijk = xform.worldToIndex(Vec3d(x));
+        const Coord base(int(std::floor(ijk[0])), int(std::floor(ijk[1])), int(std::floor(ijk[2])));
+        for (int dxi = 0; dxi < 2; ++dxi)
+            for (int dyi = 0; dyi < 2; ++dyi)
+                for (int dzi = 0; dzi < 2; ++dzi) {
+                    const Coord c = base.offsetBy(dxi, dyi, dzi);
+                    if (!acc.isValueOn(c)) continue;
+                    auto [slot, inserted] = touched.try_emplace(c, acc.getValue(c), acc.getValue(c));
+                    const float dist = float((xform.indexToWorld(c) - Vec3d(x)).length());
+                    if (side > 0) slot->second.first = std::max(slot->second.first, p.radius[i] - dist);
+                    else slot->second.second = std::min(slot->second.second, dist - p.radius[i]);
+                }
+    }
+    auto write = phi.getAccessor();
+    for (const auto& [c, pm] : touched)
+        write.setValueOnly(c, std::abs(pm.first) <= std::abs(pm.second) ? pm.first : pm.second);
+    return escaped;
+}
+
+void reinitialize(FloatGrid& phi)
+{
+    tools::LevelSetTracker<FloatGrid> tracker(phi);
+    tracker.normalize();
+}
+
+void adjustRadii(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s)
+{
+    const math::Transform& xform = phi.transform();
+    const double dx = xform.voxelSize()[0];
+    const float rMin = float(s.radiusMin * dx), rMax = float(s.radiusMax * dx);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
+        Accessor acc(phi.tree());
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            if (!isMarker(p.kind[i])) continue;
+            const float sd = sideOf(p.kind[i]) * sampleWorld(acc, xform, p.position[i]);
+            p.radius[i] = std::clamp(sd, rMin, rMax);
+        }
+    });
+}
+
+std::pair<size_t, size_t> removeAndReincorporate(
+    const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
+    const std::function<Vec3f(const Vec3f&)>& sampleVelocity)
+{
+    const math::Transform& xform = phi.transform();
+    const double dx = xform.voxelSize()[0];
+    const float rMin = float(s.radiusMin * dx), rMax = float(s.radiusMax * dx);
+    std::atomic<size_t> removed{0}, rejoined{0};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
+        Accessor acc(phi.tree());
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            const float side = sideOf(p.kind[i]);
+            const float wrong = -side * sampleWorld(acc, xform, p.position[i]);
+            if (isMarker(p.kind[i])) {
+                if (s.removal && wrong > 1.5f * p.radius[i]) {
+                    p.kind[i] = side < 0 ? ParticleKind::Spray : ParticleKind::Bubble;
+                    p.velocity[i] = sampleVelocity(p.position[i]);
+                    ++removed;
+                }
+            } else if (wrong < p.radius[i]) {
+                p.kind[i] = side < 0 ? ParticleKind::Negative : ParticleKind::Positive;
+                p.velocity[i] = Vec3f(0.0f);
+                p.radius[i] = std::clamp(p.radius[i], rMin, rMax);
+                ++rejoined;
+            }
+        }
+    });
+    return {removed.load(), rejoined.load()};
+}
+
+void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
+                         bool surplus)
+{
+    const math::Transform& xform = phi.transform();
+    const double dx = xform.voxelSize()[0];
+    const float far = float((s.bandCells + 1) * dx);
+    std::vector<uint8_t> keep(p.size(), 1);
+    std::vector<float> depth(p.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
+        Accessor acc(phi.tree());
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            if (!isMarker(p.kind[i])) continue;
+            depth[i] = sideOf(p.kind[i]) * sampleWorld(acc, xform, p.position[i]);
+            // Escaped markers are kept: they are the correction's evidence.
+            if (depth[i] > far) keep[i] = 0;
+        }
+    });
+    if (surplus) {
+        // Over-full cells lose their deepest markers (largest s phi - r) first.
+        std::unordered_map<Coord, std::vector<size_t>> cells;
+        for (size_t i = 0; i < p.size(); ++i)
+            if (keep[i] && isMarker(p.kind[i]) && depth[i] >= 0)
+                cells[xform.worldToIndexCellCentered(p.position[i])].push_back(i);
+        for (auto& [c, list] : cells) {
+            if (int(list.size()) <= s.particlesPerCell) continue;
+            std::sort(list.begin(), list.end(), [&](size_t a, size_t b) {
+                return depth[a] - p.radius[a] > depth[b] - p.radius[b];
+            });
+            for (size_t k = 0; k < list.size() - size_t(s.particlesPerCell); ++k) keep[list[k]] = 0;
+        }
+    }
+    p.compact(keep);
+}
+
+void deleteOutside(ParticleSet& p, const BBoxd& domain, const FloatGrid* solid)
+{
+    std::vector<uint8_t> keep(p.size(), 1);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
+        std::optional<Accessor> acc;
+        if (solid) acc.emplace(solid->tree());
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            const Vec3d x(p.position[i]);
+            if (!domain.isInside(x)) keep[i] = 0;
+            else if (acc && sampleWorld(*acc, solid->transform(), p.position[i]) < 0) keep[i] = 0;
+        }
+    });
+    p.compact(keep);
+}
+
+} // namespace spindrift

@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file ParticleLevelSet.h
+/// @brief The particle level set operations (Enright, Fedkiw, Ferziger, Mitchell 2002; PhysBAM
+/// practice in reference method.md section 4): seeding with attraction, escaped-particle error
+/// correction, radius adjustment, removal to spray/bubbles, reincorporation, deletion, reseeding.
+///
+/// Functions, not a class: the `correctLevelSet` stage and `spindrift verify` call the same ones.
+/// Velocities come from a sampler factory so a MAC grid or an analytic field can drive them.
+#pragma once
+
+#include <spindrift/Particles.h>
+#include <spindrift/Scene.h>
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Interpolation.h>
+
+#include <tbb/parallel_for.h>
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <utility>
+
+namespace spindrift {
+
+struct PlsSettings {
+    int particlesPerCell = 32;
+    double bandCells = 3;          ///< markers live in 0 <= s phi <= bandCells dx
+    double radiusMin = 0.1;        ///< times dx
+    double radiusMax = 0.5;        ///< times dx
+    bool removal = true;           ///< escaped markers become spray / bubbles
+    static PlsSettings fromScene(const Scene& scene);
+};
+
+/// Seed markers in every band cell of @a phi inside @a cells that has fewer than
+/// particlesPerCell markers, attracted to a random distance in [rmin, band] from the interface
+/// on their own side. Deterministic: each cell's random stream is a hash of (cell, @a seed).
+void seedMarkers(const openvdb::FloatGrid& phi, const openvdb::CoordBBox& cells,
+                 ParticleSet& particles, const PlsSettings& s, uint64_t seed);
+
+/// One pass of escaped-marker error correction (union of spheres, min-magnitude merge).
+/// Returns the number of escaped markers that corrected phi.
+size_t correctWithEscapedMarkers(openvdb::FloatGrid& phi, const ParticleSet& particles);
+
+/// Reinitialise phi to |grad phi| = 1 on its band.
+void reinitialize(openvdb::FloatGrid& phi);
+
+/// r = clamp(s phi(x), rmin, rmax) for every marker.
+void adjustRadii(const openvdb::FloatGrid& phi, ParticleSet& particles, const PlsSettings& s);
+
+/// Markers escaped by more than 1.5 radii become spray (negative) or bubbles (positive), taking
+/// velocity from @a sampleVelocity; removed particles within one radius of their own side rejoin
+/// the markers. Returns (removed, reincorporated).
+std::pair<size_t, size_t> removeAndReincorporate(
+    const openvdb::FloatGrid& phi, ParticleSet& particles, const PlsSettings& s,
+    const std::function<openvdb::Vec3f(const openvdb::Vec3f&)>& sampleVelocity);
+
+/// Delete markers farther than the band (+1 cell) from the interface, and surplus markers of
+/// over-full cells (the deepest first); delete every particle outside @a domain or inside @a
+/// solid. Refill is seedMarkers.
+void deleteFarAndSurplus(const openvdb::FloatGrid& phi, ParticleSet& particles,
+                         const PlsSettings& s, bool surplus);
+void deleteOutside(ParticleSet& particles, const openvdb::BBoxd& domain,
+                   const openvdb::FloatGrid* solid);
+
+/// RK2 through the velocity field of markers (and bubbles, with @a bubbleRise added when deep);
+/// spray moves ballistically: x += dt v, then v += dt g. @a makeSampler() returns a callable
+/// `Vec3f(const Vec3f& world)` for one thread.
+template<typename SamplerFactory>
+void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
+                     const openvdb::FloatGrid* phi, const SamplerFactory& makeSampler)
+{
+    const float h = float(dt);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
+        auto u = makeSampler();
+        std::optional<openvdb::FloatGrid::ConstAccessor> phiAcc;
+        if (phi) phiAcc.emplace(phi->getConstAccessor());
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            openvdb::Vec3f& x = p.position[i];
+            switch (p.kind[i]) {
+            case ParticleKind::Negative:
+            case ParticleKind::Positive: {
+                const openvdb::Vec3f mid = x + 0.5f * h * u(x);
+                x += h * u(mid);
+                break;
+            }
+            case ParticleKind::Spray:
+                x += h * p.velocity[i];
+                p.velocity[i] += h * gravity;
+                break;
+            case ParticleKind::Bubble: {
+                // Passive bubbles: grid velocity, plus a rise of 0.3 m/s against gravity once
+                // deeper than 1.5 radii (PhysBAM's velocity offset, not an acceleration).
+                openvdb::Vec3f v = u(x);
+                if (phiAcc) {
+                    const openvdb::Vec3d ijk = phi->transform().worldToIndex(x);
+                    const float d = openvdb::tools::BoxSampler::sample(*phiAcc, ijk);
+                    const float g = gravity.length();
+                    if (-d > 1.5f * p.radius[i] && g > 0) v -= 0.3f * gravity / g;
+                }
+                p.velocity[i] = v;
+                x += h * v;
+                break;
+            }
+            }
+        }
+    });
+}
+
+} // namespace spindrift

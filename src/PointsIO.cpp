@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "PointsIO.h"
+
+#include <openvdb/points/PointAttribute.h>
+#include <openvdb/points/PointConversion.h>
+#include <openvdb/tools/PointIndexGrid.h>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transform& xform,
+                                        const std::string& name,
+                                        const std::function<bool(ParticleKind)>& filter,
+                                        bool withKind)
+{
+    std::vector<Vec3R> pos;
+    std::vector<Vec3f> vel;
+    std::vector<float> pscale;
+    std::vector<int64_t> id;
+    std::vector<int32_t> kind;
+    for (size_t i = 0; i < p.size(); ++i) {
+        if (!filter(p.kind[i])) continue;
+        pos.emplace_back(p.position[i]);
+        vel.push_back(p.velocity[i]);
+        pscale.push_back(p.radius[i]);
+        id.push_back(p.id[i]);
+        kind.push_back(int32_t(p.kind[i]));
+    }
+    const points::PointAttributeVector<Vec3R> positions(pos);
+    auto index = tools::createPointIndexGrid<tools::PointIndexGrid>(positions, xform);
+    auto grid = points::createPointDataGrid<points::NullCodec, points::PointDataGrid>(
+        *index, positions, xform);
+    grid->setName(name);
+    auto& tree = grid->tree();
+    points::appendAttribute<Vec3f>(tree, "v");
+    points::populateAttribute(tree, index->tree(), "v", points::PointAttributeVector<Vec3f>(vel));
+    points::appendAttribute<float>(tree, "pscale");
+    points::populateAttribute(tree, index->tree(), "pscale",
+                              points::PointAttributeVector<float>(pscale));
+    points::appendAttribute<int64_t>(tree, "id");
+    points::populateAttribute(tree, index->tree(), "id", points::PointAttributeVector<int64_t>(id));
+    if (withKind) {
+        points::appendAttribute<int32_t>(tree, "kind");
+        points::populateAttribute(tree, index->tree(), "kind",
+                                  points::PointAttributeVector<int32_t>(kind));
+        grid->insertMeta("next_id", Int64Metadata(p.nextId));
+    }
+    return grid;
+}
+
+ParticleSet fromPointsGrid(const points::PointDataGrid& grid)
+{
+    ParticleSet p;
+    const math::Transform& xform = grid.transform();
+    for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
+        points::AttributeHandle<Vec3f> P(leaf->constAttributeArray("P"));
+        points::AttributeHandle<Vec3f> v(leaf->constAttributeArray("v"));
+        points::AttributeHandle<float> r(leaf->constAttributeArray("pscale"));
+        points::AttributeHandle<int64_t> id(leaf->constAttributeArray("id"));
+        points::AttributeHandle<int32_t> kind(leaf->constAttributeArray("kind"));
+        for (auto it = leaf->beginIndexOn(); it; ++it) {
+            const Vec3d world = xform.indexToWorld(Vec3d(P.get(*it)) + it.getCoord().asVec3d());
+            p.position.emplace_back(world);
+            p.velocity.push_back(v.get(*it));
+            p.radius.push_back(r.get(*it));
+            p.id.push_back(id.get(*it));
+            p.kind.push_back(ParticleKind(kind.get(*it)));
+        }
+    }
+    if (auto m = grid.getMetadata<Int64Metadata>("next_id")) p.nextId = m->value();
+    return p;
+}
+
+} // namespace spindrift
