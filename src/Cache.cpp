@@ -108,6 +108,23 @@ Vec3fGrid::Ptr cellCentredVelocity(const SimState& s)
     return out;
 }
 
+/// The liquid surface for renderers: the solver's phi continues into colliders (so their faces
+/// are no liquid surface), which a renderer must not see: subtract the collider.
+FloatGrid::Ptr renderSurface(const SimState& s)
+{
+    FloatGrid::Ptr g = s.surface->deepCopy();
+    g->setName("surface");
+    g->setGridClass(GRID_LEVEL_SET);
+    if (!s.collider) return g;
+    tree::LeafManager<FloatTree> leaves(g->tree());
+    leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
+        tree::ValueAccessor<const FloatTree> solid(s.collider->tree());
+        for (auto it = leaf.beginValueOn(); it; ++it)
+            it.setValue(std::max(*it, -solid.getValue(it.getCoord())));
+    });
+    return g;
+}
+
 } // namespace
 
 void writeFrame(const Scene& scene, const SimState& state, const std::string& dir)
@@ -115,10 +132,7 @@ void writeFrame(const Scene& scene, const SimState& state, const std::string& di
     GridPtrVec grids;
     for (const std::string& channel : scene.output.channels) {
         if (channel == "surface") {
-            FloatGrid::Ptr g = state.surface->deepCopy();
-            g->setName("surface");
-            g->setGridClass(GRID_LEVEL_SET);
-            grids.push_back(g);
+            grids.push_back(renderSurface(state));
         } else if (channel == "vel") {
             grids.push_back(cellCentredVelocity(state));
         } else if (channel == "vel_mac") {

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <optional>
 
 namespace spindrift {
 
@@ -61,15 +62,24 @@ double liquidVolume(const SimState& s)
 {
     BoolTree::Ptr inside = liquidCells(*s.surface, s.cells);
     const FloatTree& phiTree = s.surface->tree();
+    // The liquid's phi continues into colliders (see advect); those cells hold no liquid.
+    BoolTree::Ptr solid;
+    if (s.collider) {
+        solid = tools::sdfInteriorMask(s.collider->tree(), 0.0f);
+        inside->topologyDifference(*solid);
+    }
     const double dx = s.voxelSize();
     // Band voxels in the domain count by fraction; interior (inactive) liquid cells count fully.
     tree::LeafManager<const FloatTree> band(phiTree);
     const double bandCells = tbb::parallel_reduce(
         band.leafRange(), 0.0,
         [&](const auto& range, double sum) {
+            std::optional<tree::ValueAccessor<const BoolTree>> solidAcc;
+            if (solid) solidAcc.emplace(*solid);
             for (auto leaf = range.begin(); leaf; ++leaf)
                 for (auto it = leaf->cbeginValueOn(); it; ++it)
-                    if (s.inDomain(it.getCoord()))
+                    if (s.inDomain(it.getCoord()) &&
+                        !(solidAcc && solidAcc->isValueOn(it.getCoord())))
                         sum += std::clamp(0.5 - double(*it) / dx, 0.0, 1.0);
             return sum;
         },

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <unordered_map>
 
@@ -71,7 +72,7 @@ std::unordered_map<Coord, int> markerCounts(const ParticleSet& p, const math::Tr
 } // namespace
 
 void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& particles,
-                 const PlsSettings& s, uint64_t seed)
+                 const PlsSettings& s, uint64_t seed, const FloatGrid* solid)
 {
     const math::Transform& xform = phi.transform();
     const double dx = xform.voxelSize()[0];
@@ -83,11 +84,14 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
     std::vector<ParticleSet> perLeaf(leaves.leafCount());
     leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t n) {
         Accessor acc(phi.tree());
+        std::optional<Accessor> solidAcc;
+        if (solid) solidAcc.emplace(solid->tree());
         ParticleSet& out = perLeaf[n];
         for (auto it = leaf.cbeginValueOn(); it; ++it) {
             if (std::abs(*it) > band + 0.5f * float(dx) * 1.733f) continue; // cell misses band
             const Coord c = it.getCoord();
             if (!cells.isInside(c)) continue;  // ghost cells beyond the domain get none
+            if (solidAcc && solidAcc->getValue(c) < 0) continue; // nor do collider cells
             auto found = counts.find(c);
             const int have = found == counts.end() ? 0 : found->second;
             if (have >= s.particlesPerCell) continue;
@@ -128,8 +132,10 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
                           leafSet.kind[i]);
 }
 
-size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p)
+size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const FloatGrid* solid)
 {
+    std::optional<Accessor> solidAcc;
+    if (solid) solidAcc.emplace(solid->tree());
     const math::Transform& xform = phi.transform();
     // phi+ and phi- per touched cell, starting from phi.
     std::unordered_map<Coord, std::pair<float, float>> touched;
@@ -148,6 +154,7 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p)
                 for (int dzi = 0; dzi < 2; ++dzi) {
                     const Coord c = base.offsetBy(dxi, dyi, dzi);
                     if (!acc.isValueOn(c)) continue;
+                    if (solidAcc && solidAcc->getValue(c) < 0) continue;
                     auto [slot, inserted] = touched.try_emplace(c, acc.getValue(c), acc.getValue(c));
                     const float dist = float((xform.indexToWorld(c) - Vec3d(x)).length());
                     if (side > 0) slot->second.first = std::max(slot->second.first, p.radius[i] - dist);

@@ -36,11 +36,14 @@ struct PlsSettings {
 /// particlesPerCell markers, attracted to a random distance in [rmin, band] from the interface
 /// on their own side. Deterministic: each cell's random stream is a hash of (cell, @a seed).
 void seedMarkers(const openvdb::FloatGrid& phi, const openvdb::CoordBBox& cells,
-                 ParticleSet& particles, const PlsSettings& s, uint64_t seed);
+                 ParticleSet& particles, const PlsSettings& s, uint64_t seed,
+                 const openvdb::FloatGrid* solid = nullptr);
 
 /// One pass of escaped-marker error correction (union of spheres, min-magnitude merge).
 /// Returns the number of escaped markers that corrected phi.
-size_t correctWithEscapedMarkers(openvdb::FloatGrid& phi, const ParticleSet& particles);
+/// Cells inside @a solid are left alone (the liquid's phi there is not a surface).
+size_t correctWithEscapedMarkers(openvdb::FloatGrid& phi, const ParticleSet& particles,
+                                 const openvdb::FloatGrid* solid = nullptr);
 
 /// Reinitialise phi to |grad phi| = 1 on its band.
 void reinitialize(openvdb::FloatGrid& phi);

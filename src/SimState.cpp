@@ -81,7 +81,7 @@ SimState makeInitialState(const Scene& scene)
     }
     if (scene.pls.enabled) {
         seedMarkers(*s.surface, CoordBBox(Coord(0), s.cells - Coord(1)), s.particles,
-                    PlsSettings::fromScene(scene), /*seed=*/0);
+                    PlsSettings::fromScene(scene), /*seed=*/0, s.collider.get());
         s.particles.sortByLeaf(*s.xform);
     }
     s.pressure = FloatGrid::create(0.0f);

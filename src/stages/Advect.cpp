@@ -18,6 +18,7 @@
 #include <openvdb/tree/LeafManager.h>
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 
 namespace spindrift {
@@ -142,8 +143,17 @@ private:
         leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
             tree::ValueAccessor<const FloatTree> in(phi0);
             tree::ValueAccessor<const Vec3fTree> vel(u);
+            std::optional<tree::ValueAccessor<const FloatTree>> solid;
+            if (s.collider) solid.emplace(s.collider->tree());
             for (auto it = leaf.beginValueOn(); it; ++it) {
                 const Coord c = it.getCoord();
+                if (solid && solid->getValue(c) < 0) {
+                    // Inside a collider phi copies the value just outside it, along the
+                    // collider's normal, so the collider's face is no liquid surface either.
+                    it.setValue(std::clamp(valueOutsideSolid(in, *solid, c, dx), -background,
+                                           background));
+                    continue;
+                }
                 Coord inside = c;
                 double outside = -std::numeric_limits<double>::max();
                 for (int a = 0; a < 3; ++a) {
@@ -169,6 +179,23 @@ private:
         tracker.normalize();
         tracker.prune();
         tools::signedFloodFill(s.surface->tree());
+    }
+
+    /// phi0 sampled one cell beyond the collider surface from cell @a c along the collider normal.
+    template<typename AccT>
+    static float valueOutsideSolid(AccT& phi, AccT& solid, const Coord& c, double dx)
+    {
+        Vec3d n;
+        for (int a = 0; a < 3; ++a) {
+            Coord lo = c, hi = c;
+            lo[a] -= 1;
+            hi[a] += 1;
+            n[a] = solid.getValue(hi) - solid.getValue(lo);
+        }
+        const double len = n.length();
+        if (len < 1e-12) return phi.getValue(c);
+        const double depth = -solid.getValue(c) / dx + 1.0;  // cells to step out
+        return tools::BoxSampler::sample(phi, c.asVec3d() + n / len * depth);
     }
 
     bool mMacCormack;

@@ -41,6 +41,7 @@ public:
         // steps: up to 3 x layers sweeps reach every face of the band.
         for (int layer = 0; layer < 3 * mLayers; ++layer)
             if (!sweep(vel, known)) break;
+        zeroUnreached(vel, *known);
     }
 
 private:
@@ -67,6 +68,24 @@ private:
                 }
                 it.setValue(u);
                 k.setValueOnly(hi, bits);
+            }
+        });
+    }
+
+    /// Faces no liquid value reaches (e.g. behind a collider) carry no information: zero them,
+    /// so they neither accumulate gravity nor steer the next advection.
+    static void zeroUnreached(Vec3fTree& vel, const KnownTree& known)
+    {
+        tree::LeafManager<Vec3fTree> leaves(vel);
+        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+            tree::ValueAccessor<const KnownTree> k(known);
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const int bits = k.getValue(it.getCoord());
+                if ((bits & 7) == 7) continue;
+                Vec3f u = *it;
+                for (int a = 0; a < 3; ++a)
+                    if (!(bits & (1 << a))) u[a] = 0.0f;
+                it.setValue(u);
             }
         });
     }

@@ -48,9 +48,10 @@ public:
     {
         FloatGrid& phi = *s.surface;
         ParticleSet& p = s.particles;
-        correctWithEscapedMarkers(phi, p);
+        const FloatGrid* solid = s.collider.get();
+        correctWithEscapedMarkers(phi, p, solid);
         reinitialize(phi);
-        correctWithEscapedMarkers(phi, p);
+        correctWithEscapedMarkers(phi, p, solid);
         adjustRadii(phi, p, mSettings);
         const Vec3fGrid& mac = *s.velocity;
         removeAndReincorporate(phi, p, mSettings,
@@ -65,7 +66,7 @@ public:
         if (mReseedFrames > 0 && frameEnd - s.lastReseedFrame >= mReseedFrames) {
             deleteFarAndSurplus(phi, p, mSettings, /*surplus=*/true);
             seedMarkers(phi, CoordBBox(Coord(0), s.cells - Coord(1)), p, mSettings,
-                        uint64_t(frameEnd));
+                        uint64_t(frameEnd), solid);
             s.lastReseedFrame = frameEnd;
         }
         p.sortByLeaf(*s.xform);
