@@ -90,6 +90,12 @@ FloatGrid::Ptr rasterizeSdf(const SdfT& sdf, const BBoxd& worldBounds,
 
 } // namespace
 
+FloatGrid::Ptr levelSetFromSdf(const std::function<double(const Vec3d&)>& sdf,
+                               const BBoxd& bounds, const math::Transform& xform, float halfWidth)
+{
+    return rasterizeSdf(sdf, bounds, xform, halfWidth);
+}
+
 FloatGrid::Ptr shapeToLevelSet(const ShapeSpec& shape, const math::Transform& xform,
                                float halfWidth)
 {

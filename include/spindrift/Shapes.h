@@ -7,6 +7,7 @@
 
 #include <openvdb/openvdb.h>
 
+#include <functional>
 #include <vector>
 
 namespace spindrift {
@@ -20,6 +21,12 @@ openvdb::FloatGrid::Ptr shapeToLevelSet(const ShapeSpec& shape,
 openvdb::FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes,
                                       const openvdb::math::Transform& xform, float halfWidth,
                                       const openvdb::BBoxd* clip = nullptr);
+
+/// Narrow-band level set of an analytic signed distance @a sdf (world -> m) whose surface lies
+/// within @a bounds, rasterised block by block as shapeToLevelSet does.
+openvdb::FloatGrid::Ptr levelSetFromSdf(const std::function<double(const openvdb::Vec3d&)>& sdf,
+                                        const openvdb::BBoxd& bounds,
+                                        const openvdb::math::Transform& xform, float halfWidth);
 
 /// Refuse scene features not implemented yet (moving colliders) with an InputError.
 void rejectUnsupportedShapes(const Scene& scene);

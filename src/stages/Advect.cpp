@@ -8,6 +8,7 @@
 /// semi-Lagrangian (Losasso et al. 2008, section III). Level set: semi-Lagrangian with an RK2
 /// trace on a band dilated by the step's displacement, then reinitialised to |grad phi| = 1.
 #include "../Fields.h"
+#include "../LevelSetAdvect.h"
 #include "../MacSampler.h"
 #include "../Stage.h"
 
@@ -122,63 +123,45 @@ private:
 
     void advectLevelSet(SimState& s, double h) const
     {
-        FloatTree& phi0 = s.surface->tree();
-        const float background = phi0.background();
+        const FloatTree& phi0 = s.surface->tree();
         const double maxShift = maxVelocity(*s.velocity) * std::abs(h);
-        // Grow the band by the step's displacement so the moved interface stays inside it.
-        auto phi = std::make_shared<FloatTree>(phi0);
-        tools::dilateActiveValues(*phi, int(std::ceil(maxShift)) + 1, tools::NN_FACE,
-                                  tools::IGNORE_TILES);
-        tree::LeafManager<FloatTree> leaves(*phi);
         const Vec3fTree& u = s.velocity->tree();
         // Ghost cells beyond walls copy the nearest domain cell (d phi / dn = 0: the surface
         // meets a wall at a right angle, so reinitialisation sees no corner to round off).
         // Beyond open sides phi >= the distance past the side plane, which drains liquid.
         const double dx = s.voxelSize();
-        bool wall[6], anyOpen = false;
-        for (int i = 0; i < 6; ++i) {
-            wall[i] = mWalls[i];
-            anyOpen = anyOpen || !wall[i];
-        }
-        leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
-            tree::ValueAccessor<const FloatTree> in(phi0);
-            tree::ValueAccessor<const Vec3fTree> vel(u);
-            std::optional<tree::ValueAccessor<const FloatTree>> solid;
-            if (s.collider) solid.emplace(s.collider->tree());
-            for (auto it = leaf.beginValueOn(); it; ++it) {
-                const Coord c = it.getCoord();
+        bool anyOpen = false;
+        for (bool w : mWalls) anyOpen = anyOpen || !w;
+        const int margin = int(std::ceil(kLevelSetHalfWidth)) + 1;
+        const CoordBBox keep(Coord(-margin), s.cells + Coord(margin - 1));
+        resampleLevelSet(*s.surface, int(std::ceil(maxShift)) + 1, keep, [&] {
+            return [&, in = tree::ValueAccessor<const FloatTree>(phi0),
+                    vel = tree::ValueAccessor<const Vec3fTree>(u),
+                    solid = s.collider ? std::optional<tree::ValueAccessor<const FloatTree>>(
+                                             s.collider->tree())
+                                       : std::nullopt](const Coord& c) mutable -> float {
                 if (solid && solid->getValue(c) < 0) {
                     // Inside a collider phi copies the value just outside it, along the
                     // collider's normal, so the collider's face is no liquid surface either.
-                    it.setValue(std::clamp(valueOutsideSolid(in, *solid, c, dx), -background,
-                                           background));
-                    continue;
+                    return valueOutsideSolid(in, *solid, c, dx);
                 }
                 Coord inside = c;
                 double outside = -std::numeric_limits<double>::max();
                 for (int a = 0; a < 3; ++a) {
                     if (c[a] < 0) {
-                        if (wall[2 * a]) inside[a] = 0;
+                        if (mWalls[2 * a]) inside[a] = 0;
                         else outside = std::max(outside, -c[a] * dx);
                     } else if (c[a] >= s.cells[a]) {
-                        if (wall[2 * a + 1]) inside[a] = s.cells[a] - 1;
+                        if (mWalls[2 * a + 1]) inside[a] = s.cells[a] - 1;
                         else outside = std::max(outside, (c[a] - s.cells[a] + 1) * dx);
                     }
                 }
                 const Vec3d back = traceBack(vel, inside.asVec3d(), h, s.cells);
                 float v = tools::BoxSampler::sample(in, back);
                 if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
-                it.setValue(std::clamp(v, -background, background));
-            }
+                return v;
+            };
         });
-        // Ghost values beyond the domain need only reach the band's width.
-        const int margin = int(std::ceil(kLevelSetHalfWidth)) + 1;
-        phi->clip(CoordBBox(Coord(-margin), s.cells + Coord(margin - 1)));
-        s.surface->setTree(phi);
-        tools::LevelSetTracker<FloatGrid> tracker(*s.surface);
-        tracker.normalize();
-        tracker.prune();
-        tools::signedFloodFill(s.surface->tree());
     }
 
     /// phi0 sampled one cell beyond the collider surface from cell @a c along the collider normal.
