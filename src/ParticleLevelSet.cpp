@@ -170,6 +170,7 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
 void reinitialize(FloatGrid& phi)
 {
     tools::LevelSetTracker<FloatGrid> tracker(phi);
+    tracker.setNormCount(1);  // one pass: the band was normalised by the advection already
     tracker.normalize();
 }
 

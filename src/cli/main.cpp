@@ -9,6 +9,7 @@
 #include <spindrift/Bench.h>
 #include <spindrift/Estimate.h>
 #include <spindrift/Run.h>
+#include <spindrift/Verify.h>
 #include <spindrift/Version.h>
 
 #include <CLI/CLI.hpp>
@@ -86,6 +87,25 @@ int main(int argc, char** argv)
     bench->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
 
+    VerifyOptions verifyOptions;
+    std::string method = "pls";
+    bool json = false;
+    CLI::App* verify = app.add_subcommand(
+        "verify", "Kinematic interface tests: zalesak (rigid rotation) or deformation (Enright)");
+    verify->add_option("case", verifyOptions.caseName, "zalesak | deformation")
+        ->required()
+        ->check(CLI::IsMember({"zalesak", "deformation"}));
+    verify->add_option("--resolution", verifyOptions.resolution, "Cells across the domain")
+        ->check(CLI::Range(8, 1024));
+    verify->add_option("--out", verifyOptions.outDir, "Folder for initial.vdb and final.vdb");
+    verify->add_option("--method", method, "pls (particle level set) | ls (plain level set)")
+        ->check(CLI::IsMember({"pls", "ls"}));
+    verify->add_option("--particles-per-cell", verifyOptions.particlesPerCell, "Markers per cell")
+        ->check(CLI::PositiveNumber);
+    verify->add_flag("--json", json, "Print the result as JSON");
+    verify->add_option("--threads", threads, "Worker threads (default: all cores)")
+        ->check(CLI::PositiveNumber);
+
     CLI::App* check = app.add_subcommand("check", "Validate a scene, print it resolved, estimate cost");
     check->add_option("scene", scenePath, "Scene file")->required();
 
@@ -117,6 +137,37 @@ int main(int argc, char** argv)
         BenchOptions options;
         options.quick = quick;
         return runBenchmarks(options);
+    }
+
+    if (*verify) {
+        verifyOptions.particleLevelSet = method == "pls";
+        try {
+            const VerifyResult r = runVerify(verifyOptions);
+            const std::string dir = verifyOptions.outDir.empty()
+                                        ? "out/verify/" + verifyOptions.caseName
+                                        : verifyOptions.outDir;
+            if (json) {
+                std::printf("{\"case\": \"%s\", \"method\": \"%s\", \"resolution\": %d, "
+                            "\"volume_change\": %.6g, \"shape_error\": %.6g, "
+                            "\"shape_error_relative\": %.6g, \"seconds\": %.3f, "
+                            "\"steps\": %d, \"markers\": %zu}\n",
+                            verifyOptions.caseName.c_str(), method.c_str(),
+                            verifyOptions.resolution, r.volumeChange, r.shapeError,
+                            r.shapeErrorRelative, r.seconds, r.steps, r.particles);
+            } else {
+                std::printf("%s (%s, %d^3): volume change %+.3f %%, shape error %.4g "
+                            "(%.3f %% of the volume), %d steps, %.1f s, %zu markers; %s/"
+                            "{initial,final}.vdb\n",
+                            verifyOptions.caseName.c_str(), method.c_str(),
+                            verifyOptions.resolution, 100 * r.volumeChange, r.shapeError,
+                            100 * r.shapeErrorRelative, r.steps, r.seconds, r.particles,
+                            dir.c_str());
+            }
+            return kOk;
+        } catch (const InputError& e) {
+            std::fprintf(stderr, "spindrift: %s\n", e.what());
+            return kBadInput;
+        }
     }
 
     cli::Progress progress;

@@ -157,7 +157,7 @@ private:
                     }
                 }
                 const Vec3d back = traceBack(vel, inside.asVec3d(), h, s.cells);
-                float v = tools::BoxSampler::sample(in, back);
+                float v = tools::QuadraticSampler::sample(in, back);
                 if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
                 return v;
             };
