@@ -13,15 +13,16 @@ namespace {
 
 /// The default scene's dam break with @a cells across x, in a domain @a scale times larger per
 /// axis (the liquid is the same; only the empty box grows).
-Scene damBreak(int cells, double scale, int frames)
+Scene damBreak(int cells, double scale, int frames, bool pls = true)
 {
-    char text[1024];
+    char text[1200];
     const double dx = 1.6 / cells;
     std::snprintf(text, sizeof(text), R"({ "name": "bench_dam",
         "domain": { "min": [0,0,0], "max": [%g,%g,%g], "voxel_size": %.17g },
         "time": { "fps": 24, "frames": %d },
+        "particle_level_set": { "enabled": %s },
         "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.4,0.4] } ] } })",
-                  1.6 * scale, 0.6 * scale, 0.4 * scale, dx, frames);
+                  1.6 * scale, 0.6 * scale, 0.4 * scale, dx, frames, pls ? "true" : "false");
     return parseScene(text, "/");
 }
 
@@ -45,11 +46,15 @@ struct DamResult {
     uint64_t liquidVoxels = 0;
     std::map<std::string, double> stageShare;
     std::vector<std::string> stageOrder;
+    double plsSeconds = 0;        ///< advectParticles + correctLevelSet, all frames
+    double markerSubsteps = 0;    ///< sum over substeps of the markers moved and corrected
+    double particleBytes = 0;     ///< ParticleSet memory at the end
+    uint64_t markers = 0;
 };
 
-DamResult runDam(int cells, double scale, int frames)
+DamResult runDam(int cells, double scale, int frames, bool pls = true)
 {
-    const Scene scene = damBreak(cells, scale, frames);
+    const Scene scene = damBreak(cells, scale, frames, pls);
     Simulation sim(scene);
     DamResult r;
     double total = 0;
@@ -60,12 +65,16 @@ DamResult runDam(int cells, double scale, int frames)
         for (const auto& [name, sec] : st.stageSeconds) {
             if (!stage.count(name)) r.stageOrder.push_back(name);
             stage[name] += sec;
+            if (name == "advectParticles" || name == "correctLevelSet") r.plsSeconds += sec;
         }
+        r.markerSubsteps += double(st.markerParticles) * st.substeps;
+        r.markers = st.markerParticles + st.sprayParticles + st.bubbleParticles;
         r.liquidVoxels = st.liquidVoxels + st.velocityVoxels;
     }
     r.secondsPerFrame = total / frames;
     for (const auto& [name, sec] : stage) r.stageShare[name] = 100.0 * sec / total;
     r.stateMB = stateMemoryMB(sim.state());
+    r.particleBytes = double(sim.state().particles.memoryBytes());
     return r;
 }
 
@@ -76,18 +85,33 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
     const int frames = 6;
     std::fprintf(out, "## Dam break (default scene geometry), %d frames at 24 fps, wall time\n\n",
                  frames);
-    std::fprintf(out, "| cells across | s/frame | state MB | advect %% | forces %% | project %% | "
-                      "extrapolate %% |\n|---|---|---|---|---|---|---|\n");
+    std::fprintf(out, "| cells across | level set | s/frame | state MB | advect %% | forces %% | "
+                      "project %% | extrapolate %% | particle level set %% |\n"
+                      "|---|---|---|---|---|---|---|---|---|\n");
     std::vector<int> sizes{64};
     if (!options.quick) sizes.push_back(128);
-    for (int n : sizes) {
-        const DamResult r = runDam(n, 1.0, frames);
-        auto share = [&](const char* s) { return r.stageShare.count(s) ? r.stageShare.at(s) : 0.0; };
-        std::fprintf(out, "| %d | %.3f | %.1f | %.0f | %.0f | %.0f | %.0f |\n", n,
-                     r.secondsPerFrame, r.stateMB, share("advect"), share("applyForces"),
-                     share("project"), share("extrapolate"));
-        std::fflush(out);
-    }
+    std::vector<std::pair<int, DamResult>> withPls;
+    for (int n : sizes)
+        for (bool pls : {false, true}) {
+            const DamResult r = runDam(n, 1.0, frames, pls);
+            auto share = [&](const char* s) {
+                return r.stageShare.count(s) ? r.stageShare.at(s) : 0.0;
+            };
+            std::fprintf(out, "| %d | %s | %.3f | %.1f | %.0f | %.0f | %.0f | %.0f | %.0f |\n", n,
+                         pls ? "particle" : "plain", r.secondsPerFrame, r.stateMB, share("advect"),
+                         share("applyForces"), share("project"), share("extrapolate"),
+                         share("advectParticles") + share("correctLevelSet"));
+            std::fflush(out);
+            if (pls) withPls.emplace_back(n, r);
+        }
+
+    std::fprintf(out, "\n## Particle level set throughput (the dam breaks above)\n\n"
+                      "| cells across | particles | particles/s (advected + corrected) | "
+                      "bytes/particle |\n|---|---|---|---|\n");
+    for (const auto& [n, r] : withPls)
+        std::fprintf(out, "| %d | %llu | %.3g | %.1f |\n", n, (unsigned long long)r.markers,
+                     r.markerSubsteps / std::max(1e-9, r.plsSeconds),
+                     r.particleBytes / double(std::max<uint64_t>(1, r.markers)));
 
     std::fprintf(out, "\n## Sparse scaling: the same water in a domain of 8x the box volume "
                       "(64 cells across the tight box)\n\n");

@@ -69,18 +69,19 @@ double liquidVolume(const SimState& s)
         inside->topologyDifference(*solid);
     }
     const double dx = s.voxelSize();
-    // Band voxels in the domain count by fraction; interior (inactive) liquid cells count fully.
+    // Band voxels in the domain count by their sub-sampled fraction; interior (inactive) liquid cells count fully.
     tree::LeafManager<const FloatTree> band(phiTree);
     const double bandCells = tbb::parallel_reduce(
         band.leafRange(), 0.0,
         [&](const auto& range, double sum) {
             std::optional<tree::ValueAccessor<const BoolTree>> solidAcc;
             if (solid) solidAcc.emplace(*solid);
+            tree::ValueAccessor<const FloatTree> phi(phiTree);
             for (auto leaf = range.begin(); leaf; ++leaf)
                 for (auto it = leaf->cbeginValueOn(); it; ++it)
                     if (s.inDomain(it.getCoord()) &&
                         !(solidAcc && solidAcc->isValueOn(it.getCoord())))
-                        sum += std::clamp(0.5 - double(*it) / dx, 0.0, 1.0);
+                        sum += cellLiquidFraction(phi, it.getCoord(), dx);
             return sum;
         },
         std::plus<double>());

@@ -5,6 +5,8 @@
 
 #include <spindrift/SimState.h>
 
+#include <openvdb/tools/Interpolation.h>
+
 namespace spindrift {
 
 /// Narrow-band half width of the liquid and collider level sets, in voxels.
@@ -23,6 +25,27 @@ void fitVelocityTopology(SimState& state, int bandCells);
 /// Width (cells) of the band of air velocities the next advection reads: ceil(cfl) + 2 unless
 /// the scene sets solver.extrapolation_cells.
 int extrapolationCells(const Scene& scene);
+
+/// Fraction of cell @a ijk where the trilinear interpolant of phi is negative, from 4^3
+/// sub-samples when the interface may cross the cell (|phi| < dx), else 0 or 1. Unlike the
+/// smeared Heaviside clamp(1/2 - phi/dx) it stays right for sheets thinner than a cell, whose
+/// phi never reaches -dx/2 (the smeared form counts them as half a cell thick).
+template<typename AccessorT>
+double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
+{
+    const float centre = phi.getValue(ijk);
+    if (centre >= dx) return 0.0;
+    if (centre <= -dx) return 1.0;
+    constexpr int n = 4;
+    int wet = 0;
+    for (int a = 0; a < n; ++a)
+        for (int b = 0; b < n; ++b)
+            for (int c = 0; c < n; ++c) {
+                const openvdb::Vec3d x = ijk.asVec3d() + (openvdb::Vec3d(a, b, c) + 0.5) / n - 0.5;
+                if (openvdb::tools::BoxSampler::sample(phi, x) < 0) ++wet;
+            }
+    return double(wet) / (n * n * n);
+}
 
 /// Largest |u| component magnitude over the active faces (m/s).
 double maxVelocity(const openvdb::Vec3fGrid& velocity);

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "ParticleLevelSet.h"
 
+#include "LevelSetAdvect.h"
+
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
@@ -138,14 +140,22 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     if (solid) solidAcc.emplace(solid->tree());
     const math::Transform& xform = phi.transform();
     // phi+ and phi- per touched cell, starting from phi.
+    // Finding the escaped markers is the costly part (one phi sample per marker): in parallel.
+    // The few escaped ones then merge their spheres serially, in particle order.
+    std::vector<uint8_t> isEscaped(p.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
+        Accessor acc(phi.tree());
+        for (size_t i = r.begin(); i != r.end(); ++i)
+            isEscaped[i] = isMarker(p.kind[i]) &&
+                           -sideOf(p.kind[i]) * sampleWorld(acc, xform, p.position[i]) > p.radius[i];
+    });
     std::unordered_map<Coord, std::pair<float, float>> touched;
     Accessor acc(phi.tree());
     size_t escaped = 0;
     for (size_t i = 0; i < p.size(); ++i) {
-        if (!isMarker(p.kind[i])) continue;
+        if (!isEscaped[i]) continue;
         const float side = sideOf(p.kind[i]);
         const Vec3f& x = p.position[i];
-        if (-side * sampleWorld(acc, xform, x) <= p.radius[i]) continue; // not escaped
         ++escaped;
         const Vec3d ijk = xform.worldToIndex(Vec3d(x));
         const Coord base(int(std::floor(ijk[0])), int(std::floor(ijk[1])), int(std::floor(ijk[2])));
@@ -167,12 +177,7 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     return escaped;
 }
 
-void reinitialize(FloatGrid& phi)
-{
-    tools::LevelSetTracker<FloatGrid> tracker(phi);
-    tracker.setNormCount(1);  // one pass: the band was normalised by the advection already
-    tracker.normalize();
-}
+void reinitialize(FloatGrid& phi) { reinitializeLevelSet(phi); }
 
 void adjustRadii(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s)
 {

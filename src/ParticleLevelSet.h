@@ -45,7 +45,7 @@ void seedMarkers(const openvdb::FloatGrid& phi, const openvdb::CoordBBox& cells,
 size_t correctWithEscapedMarkers(openvdb::FloatGrid& phi, const ParticleSet& particles,
                                  const openvdb::FloatGrid* solid = nullptr);
 
-/// Reinitialise phi to |grad phi| = 1 on its band.
+/// Reinitialise phi to |grad phi| = 1 on its band, trim it and flood the interior signs.
 void reinitialize(openvdb::FloatGrid& phi);
 
 /// r = clamp(s phi(x), rmin, rmax) for every marker.

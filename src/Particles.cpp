@@ -17,6 +17,13 @@ size_t ParticleSet::count(ParticleKind k) const
     return size_t(std::count(kind.begin(), kind.end(), k));
 }
 
+size_t ParticleSet::memoryBytes() const
+{
+    return position.capacity() * sizeof(Vec3f) + velocity.capacity() * sizeof(Vec3f) +
+           radius.capacity() * sizeof(float) + id.capacity() * sizeof(int64_t) +
+           kind.capacity() * sizeof(ParticleKind) + buckets.capacity() * sizeof(Bucket);
+}
+
 void ParticleSet::add(const Vec3f& p, const Vec3f& v, float r, ParticleKind k)
 {
     position.push_back(p);

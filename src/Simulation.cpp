@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace spindrift {
 
@@ -30,6 +32,7 @@ double stateMemoryMB(const SimState& s)
                               static_cast<const GridBase*>(s.pressure.get()),
                               static_cast<const GridBase*>(s.collider.get())})
         if (g) bytes += double(g->memUsage());
+    bytes += double(s.particles.memoryBytes());
     return bytes / 1048576.0;
 }
 

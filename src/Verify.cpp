@@ -68,17 +68,27 @@ Case makeCase(const std::string& name)
     throw InputError("verify: unknown case \"" + name + "\" (expected zalesak or deformation)");
 }
 
-/// L1 norm of the difference of the cell volume fractions clamp(1/2 - phi/dx, 0, 1).
+/// Volume of the symmetric difference of the two liquids (the L1 norm of the difference of
+/// their Heavisides), from 4^3 sub-samples of each cell the interfaces may cross.
 double heavisideDifference(const FloatGrid& a, const FloatGrid& b, const CoordBBox& cells)
 {
     const double dx = a.voxelSize()[0];
     auto fa = a.getConstAccessor();
     auto fb = b.getConstAccessor();
+    constexpr int n = 4;
     double sum = 0;
     for (auto ijk = cells.begin(); ijk; ++ijk) {
-        const double ha = std::clamp(0.5 - fa.getValue(*ijk) / dx, 0.0, 1.0);
-        const double hb = std::clamp(0.5 - fb.getValue(*ijk) / dx, 0.0, 1.0);
-        sum += std::abs(ha - hb);
+        const float pa = fa.getValue(*ijk), pb = fb.getValue(*ijk);
+        if ((pa >= dx && pb >= dx) || (pa <= -dx && pb <= -dx)) continue; // both dry or both wet
+        int differ = 0;
+        for (int i = 0; i < n; ++i)
+            for (int j = 0; j < n; ++j)
+                for (int k = 0; k < n; ++k) {
+                    const Vec3d x = (*ijk).asVec3d() + (Vec3d(i, j, k) + 0.5) / n - 0.5;
+                    differ += (tools::BoxSampler::sample(fa, x) < 0) !=
+                              (tools::BoxSampler::sample(fb, x) < 0);
+                }
+        sum += double(differ) / (n * n * n);
     }
     return sum * dx * dx * dx;
 }
@@ -141,9 +151,9 @@ VerifyResult runVerify(const VerifyOptions& o)
                 const Vec3d x = s.xform->indexToWorld(ijk);
                 const Vec3d mid = x - 0.5 * dt * velocityAt(x);
                 const Vec3d back = x - dt * velocityAt(mid);
-                return tools::QuadraticSampler::sample(acc, s.xform->worldToIndex(back));
+                return sampleLevelSet(acc, s.xform->worldToIndex(back));
             };
-        });
+        }, /*normalize=*/!o.particleLevelSet);
         if (o.particleLevelSet) {
             correctWithEscapedMarkers(*s.surface, s.particles);
             reinitialize(*s.surface);
@@ -151,7 +161,7 @@ VerifyResult runVerify(const VerifyOptions& o)
             adjustRadii(*s.surface, s.particles, pls);
             removeAndReincorporate(*s.surface, s.particles, pls,
                                    [&](const Vec3f& x) { return Vec3f(velocityAt(Vec3d(x))); });
-            if ((n + 1) % 20 == 0) {
+            if (o.reseedSteps > 0 && (n + 1) % o.reseedSteps == 0) {
                 deleteFarAndSurplus(*s.surface, s.particles, pls, true);
                 seedMarkers(*s.surface, cells, s.particles, pls, uint64_t(n + 1));
             }

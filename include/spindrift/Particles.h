@@ -46,6 +46,8 @@ struct ParticleSet {
     size_t size() const { return position.size(); }
     bool empty() const { return position.empty(); }
     size_t count(ParticleKind k) const;
+    /// Bytes held by the arrays (capacity, not size) and the leaf buckets.
+    size_t memoryBytes() const;
 
     void add(const openvdb::Vec3f& p, const openvdb::Vec3f& v, float r, ParticleKind k);
     /// Keep the particles whose @a keep flag is set (order preserved).

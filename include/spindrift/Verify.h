@@ -14,6 +14,7 @@ struct VerifyOptions {
     std::string outDir;                ///< default out/verify/<case>
     bool particleLevelSet = true;      ///< false: --method ls
     int particlesPerCell = 32;
+    int reseedSteps = 20;              ///< reseed the markers every N steps (0 = never)
 };
 
 struct VerifyResult {

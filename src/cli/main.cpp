@@ -102,6 +102,9 @@ int main(int argc, char** argv)
         ->check(CLI::IsMember({"pls", "ls"}));
     verify->add_option("--particles-per-cell", verifyOptions.particlesPerCell, "Markers per cell")
         ->check(CLI::PositiveNumber);
+    verify->add_option("--reseed-steps", verifyOptions.reseedSteps,
+                       "Reseed the markers every N steps (0 = never)")
+        ->check(CLI::NonNegativeNumber);
     verify->add_flag("--json", json, "Print the result as JSON");
     verify->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);

@@ -48,7 +48,8 @@ class AdvectStage final : public Stage {
 public:
     explicit AdvectStage(const Scene& scene)
         : mMacCormack(scene.solver.velocityAdvection == SolverSpec::Advection::MacCormack),
-          mBand(scene.solver.maccormackBand), mExtrapolation(extrapolationCells(scene))
+          mBand(scene.solver.maccormackBand), mExtrapolation(extrapolationCells(scene)),
+          mReinitialize(!scene.pls.enabled)
     {
         for (int i = 0; i < 6; ++i) mWalls[i] = scene.domain.boundary[i] == BoundaryType::Wall;
     }
@@ -157,11 +158,11 @@ private:
                     }
                 }
                 const Vec3d back = traceBack(vel, inside.asVec3d(), h, s.cells);
-                float v = tools::QuadraticSampler::sample(in, back);
+                float v = sampleLevelSet(in, back);
                 if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
                 return v;
             };
-        });
+        }, mReinitialize);
     }
 
     /// phi0 sampled one cell beyond the collider surface from cell @a c along the collider normal.
@@ -183,6 +184,8 @@ private:
 
     bool mMacCormack;
     bool mWalls[6];
+    /// With the particle level set, `correctLevelSet` reinitialises after its first correction.
+    bool mReinitialize;
     int mBand;
     int mExtrapolation;
 };

@@ -1,0 +1,293 @@
+// SPDX-License-Identifier: Apache-2.0
+/// The particle level set: seeding, escaped-marker correction, removal and reincorporation,
+/// particle motion, the cache's points grids, and the kinematic Enright/Zalesak cases.
+#include "TestUtil.h"
+
+#include "ParticleLevelSet.h"
+
+#include <spindrift/Cache.h>
+#include <spindrift/Shapes.h>
+#include <spindrift/SimState.h>
+#include <spindrift/Simulation.h>
+#include <spindrift/Verify.h>
+
+#include <openvdb/io/File.h>
+#include <openvdb/points/PointAttribute.h>
+#include <openvdb/points/PointCount.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+using namespace spindrift;
+using namespace spindrift::test;
+using openvdb::Coord;
+using openvdb::Vec3d;
+using openvdb::Vec3f;
+
+namespace {
+
+constexpr double kDx = 0.05;
+
+/// phi = (j - 10) dx: liquid below the plane j = 10 of a cell-aligned index space.
+openvdb::FloatGrid::Ptr planeLevelSet()
+{
+    auto phi = openvdb::FloatGrid::create(float(3 * kDx));
+    phi->setTransform(openvdb::math::Transform::createLinearTransform(kDx));
+    phi->setGridClass(openvdb::GRID_LEVEL_SET);
+    auto acc = phi->getAccessor();
+    for (int i = 0; i < 12; ++i)
+        for (int j = 7; j <= 13; ++j)
+            for (int k = 0; k < 12; ++k) acc.setValue(Coord(i, j, k), float((j - 10) * kDx));
+    return phi;
+}
+
+Vec3f indexPoint(double i, double j, double k) { return Vec3f(float(i * kDx), float(j * kDx), float(k * kDx)); }
+
+float phiAt(const openvdb::FloatGrid& phi, const Vec3f& x)
+{
+    auto acc = phi.getConstAccessor();
+    return float(openvdb::tools::BoxSampler::sample(acc, phi.transform().worldToIndex(Vec3d(x))));
+}
+
+} // namespace
+
+TEST(ParticleLevelSet, SeedingFillsTheBandOnBothSidesWithClampedRadii)
+{
+    const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(1.0 / 32);
+    const double dx = 1.0 / 32, r = 0.3;
+    const Vec3d centre(0.5);
+    auto phi = levelSetFromSdf([&](const Vec3d& p) { return (p - centre).length() - r; },
+                               openvdb::BBoxd(centre - Vec3d(r), centre + Vec3d(r)), *xform, 3.0);
+    PlsSettings settings;
+    settings.particlesPerCell = 16;
+    ParticleSet p;
+    seedMarkers(*phi, openvdb::CoordBBox(Coord(0), Coord(31)), p, settings, 7);
+
+    std::map<Coord, int> perCell;
+    size_t negative = 0, positive = 0;
+    for (size_t i = 0; i < p.size(); ++i) {
+        const double exact = (Vec3d(p.position[i]) - centre).length() - r;
+        const double s = sideOf(p.kind[i]);
+        // Within the band 0 <= s phi <= 3 dx of the grid's phi; against the exact distance the
+        // outer edge is looser, since phi is clamped to 3 dx beyond its narrow band.
+        const double grid = s * phiAt(*phi, p.position[i]);
+        ASSERT_GE(grid, 0.0) << i;
+        ASSERT_LE(grid, 3 * dx * (1 + 1e-5)) << i;
+        ASSERT_GE(s * exact, -0.05 * dx) << i;
+        ASSERT_LE(s * exact, 4.0 * dx) << i;
+        ASSERT_GE(p.radius[i], 0.1 * dx * (1 - 1e-5));
+        ASSERT_LE(p.radius[i], 0.5 * dx * (1 + 1e-5));
+        ++perCell[xform->worldToIndexCellCentered(Vec3d(p.position[i]))];
+        (p.kind[i] == ParticleKind::Negative ? negative : positive)++;
+    }
+    for (const auto& [c, n] : perCell) ASSERT_LE(n, settings.particlesPerCell) << c;
+    // The band's two shells hold (4/3) pi ((r + 3dx)^3 - (r - 3dx)^3) / dx^3 cells: every one of
+    // them should be nearly full (cells at the band's edge may reject some attempts).
+    const double shellCells =
+        4.0 / 3.0 * M_PI * (std::pow(r + 3 * dx, 3) - std::pow(r - 3 * dx, 3)) / std::pow(dx, 3);
+    EXPECT_GT(double(p.size()), 0.7 * settings.particlesPerCell * shellCells);
+    EXPECT_LT(double(p.size()), 1.3 * settings.particlesPerCell * shellCells);
+    // The outer shell is larger; both sides get a substantial share.
+    EXPECT_GT(negative, p.size() / 4);
+    EXPECT_GT(positive, negative);
+
+    // Deterministic: the same seed gives the same markers.
+    ParticleSet again;
+    seedMarkers(*phi, openvdb::CoordBBox(Coord(0), Coord(31)), again, settings, 7);
+    ASSERT_EQ(again.size(), p.size());
+    EXPECT_EQ(again.position[p.size() / 2], p.position[p.size() / 2]);
+}
+
+TEST(ParticleLevelSet, EscapedNegativeMarkerPullsTheSurfaceOutToItsSphere)
+{
+    auto phi = planeLevelSet();
+    ParticleSet p;
+    // 0.6 dx above the surface, radius 0.5 dx: escaped (wrong side by more than its radius).
+    const Vec3f x = indexPoint(5.5, 10.6, 5.5);
+    const float r = float(0.5 * kDx);
+    p.add(x, Vec3f(0.0f), r, ParticleKind::Negative);
+    ASSERT_EQ(correctWithEscapedMarkers(*phi, p), 1u);
+
+    auto acc = phi->getConstAccessor();
+    for (int i = 5; i <= 6; ++i)
+        for (int k = 5; k <= 6; ++k) {
+            // Nodes above: the sphere's distance |c - x| - r is smaller than phi = dx: it wins.
+            const double d11 = (Vec3d(i, 11, k) * kDx - Vec3d(x)).length() - r;
+            EXPECT_NEAR(acc.getValue(Coord(i, 11, k)), d11, 1e-6);
+            // Nodes on the plane keep phi = 0 (the smaller magnitude).
+            EXPECT_NEAR(acc.getValue(Coord(i, 10, k)), 0.0, 1e-7);
+        }
+    EXPECT_NEAR(acc.getValue(Coord(4, 11, 5)), kDx, 1e-7) << "a node outside the marker's cell";
+    // The marker is no longer escaped: the surface moved out to within one radius of it.
+    EXPECT_LT(phiAt(*phi, x), r);
+    EXPECT_GT(phiAt(*phi, x), 0.0f);
+}
+
+TEST(ParticleLevelSet, EscapedPositiveMarkerCarvesItsSphereOutOfTheLiquid)
+{
+    auto phi = planeLevelSet();
+    ParticleSet p;
+    const Vec3f x = indexPoint(5.5, 9.4, 5.5);  // 0.6 dx under the surface, in the liquid
+    const float r = float(0.5 * kDx);
+    p.add(x, Vec3f(0.0f), r, ParticleKind::Positive);
+    ASSERT_EQ(correctWithEscapedMarkers(*phi, p), 1u);
+    auto acc = phi->getConstAccessor();
+    const double d9 = r - (Vec3d(5, 9, 5) * kDx - Vec3d(x)).length();
+    EXPECT_NEAR(acc.getValue(Coord(5, 9, 5)), d9, 1e-6);
+    EXPECT_GT(phiAt(*phi, x), -r);
+}
+
+TEST(ParticleLevelSet, MarkersOnTheirOwnSideCorrectNothing)
+{
+    auto phi = planeLevelSet();
+    const auto before = phi->deepCopy();
+    ParticleSet p;
+    p.add(indexPoint(3.5, 9.2, 3.5), Vec3f(0.0f), float(0.3 * kDx), ParticleKind::Negative);
+    p.add(indexPoint(3.5, 10.8, 3.5), Vec3f(0.0f), float(0.3 * kDx), ParticleKind::Positive);
+    // Slightly on the wrong side but by less than the radius: not escaped either.
+    p.add(indexPoint(6.5, 10.1, 6.5), Vec3f(0.0f), float(0.3 * kDx), ParticleKind::Negative);
+    EXPECT_EQ(correctWithEscapedMarkers(*phi, p), 0u);
+    auto a = phi->getConstAccessor();
+    for (auto it = before->cbeginValueOn(); it; ++it) ASSERT_EQ(a.getValue(it.getCoord()), *it);
+}
+
+TEST(ParticleLevelSet, FarEscapedMarkersBecomeSprayAndBubblesAndRejoinNearTheirSide)
+{
+    auto phi = planeLevelSet();
+    ParticleSet p;
+    const float r = float(0.4 * kDx);
+    p.add(indexPoint(2.5, 11.0, 2.5), Vec3f(0.0f), r, ParticleKind::Negative); // 2.5 r out
+    p.add(indexPoint(4.5, 10.5, 4.5), Vec3f(0.0f), r, ParticleKind::Negative); // 1.25 r out
+    p.add(indexPoint(6.5, 9.0, 6.5), Vec3f(0.0f), r, ParticleKind::Positive);  // 2.5 r in
+    const int64_t sprayId = p.id[0], bubbleId = p.id[2];
+    PlsSettings s;
+    const Vec3f u(1, 2, 3);
+    const auto [removed, rejoined] =
+        removeAndReincorporate(*phi, p, s, [&](const Vec3f&) { return u; });
+    EXPECT_EQ(removed, 2u);
+    EXPECT_EQ(rejoined, 0u);
+    EXPECT_EQ(p.kind[0], ParticleKind::Spray);
+    EXPECT_EQ(p.kind[1], ParticleKind::Negative) << "escaped by less than 1.5 radii: a marker";
+    EXPECT_EQ(p.kind[2], ParticleKind::Bubble);
+    EXPECT_EQ(p.velocity[0], u) << "removed particles take the grid velocity";
+    EXPECT_EQ(p.id[0], sprayId);
+    EXPECT_EQ(p.id[2], bubbleId);
+
+    // The spray falls back to within one radius of the liquid; the bubble rises to the surface.
+    p.position[0] = indexPoint(2.5, 10.3, 2.5);  // 0.75 r out
+    p.position[2] = indexPoint(6.5, 10.2, 6.5);  // in the air
+    const auto [removed2, rejoined2] =
+        removeAndReincorporate(*phi, p, s, [&](const Vec3f&) { return u; });
+    EXPECT_EQ(removed2, 0u);
+    EXPECT_EQ(rejoined2, 2u);
+    EXPECT_EQ(p.kind[0], ParticleKind::Negative);
+    EXPECT_EQ(p.kind[2], ParticleKind::Positive);
+    EXPECT_EQ(p.id[0], sprayId) << "ids persist through removal and reincorporation";
+}
+
+TEST(ParticleLevelSet, SprayFollowsTheBallisticParabola)
+{
+    ParticleSet p;
+    const Vec3f x0(0, 1, 0), v0(2, 3, 0), g(0, -9.81f, 0);
+    p.add(x0, v0, 0.01f, ParticleKind::Spray);
+    const double dt = 1e-3;
+    const int n = 500;
+    for (int i = 0; i < n; ++i)
+        advectParticles(p, dt, g, nullptr, [] { return [](const Vec3f&) { return Vec3f(0.0f); }; });
+    const double t = n * dt;
+    // Symplectic Euler: x_n = x0 + v0 t + g t^2 / 2 - g t dt / 2 (first order in dt), v exact.
+    const Vec3d exact = Vec3d(x0) + Vec3d(v0) * t + 0.5 * Vec3d(g) * t * t;
+    EXPECT_NEAR(p.position[0].x(), exact.x(), 1e-5);
+    EXPECT_NEAR(p.position[0].y(), exact.y(), 0.5 * 9.81 * t * dt + 1e-5);
+    EXPECT_NEAR(p.velocity[0].y(), v0.y() + g.y() * t, 1e-4);
+}
+
+TEST(ParticleLevelSet, MarkersFollowARigidRotationToSecondOrder)
+{
+    // u = omega x (-y, x): a quarter turn of radius 1. RK2's error falls ~4x per halving of dt.
+    auto error = [](int steps) {
+        ParticleSet p;
+        p.add(Vec3f(1, 0, 0), Vec3f(0.0f), 0.01f, ParticleKind::Negative);
+        const double dt = M_PI / 2 / steps;
+        for (int i = 0; i < steps; ++i)
+            advectParticles(p, dt, Vec3f(0.0f), nullptr,
+                            [] { return [](const Vec3f& x) { return Vec3f(-x.y(), x.x(), 0); }; });
+        return (Vec3d(p.position[0]) - Vec3d(0, 1, 0)).length();
+    };
+    const double coarse = error(20), fine = error(40);
+    EXPECT_LT(coarse, 2e-3);
+    EXPECT_GT(coarse / fine, 3.5);
+    EXPECT_LT(coarse / fine, 4.5);
+}
+
+TEST(ParticleLevelSet, CacheCarriesSprayAndBubblePointsWithPersistentIds)
+{
+    TempDir dir("pls_cache");
+    const Scene scene = parseScene(R"({ "name": "points",
+      "domain": { "min": [0,0,0], "max": [0.32,0.32,0.32], "voxel_size": 0.04 },
+      "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.16,0.16,0.32] } ] },
+      "output": { "dir": "cache", "channels": ["surface", "spray", "bubbles"] } })",
+                                   dir.path.string());
+    SimState s = makeInitialState(scene);
+    s.frame = 1;
+    s.particles = ParticleSet();
+    s.particles.add(Vec3f(0.1f, 0.25f, 0.1f), Vec3f(1, 2, 3), 0.004f, ParticleKind::Spray);
+    s.particles.add(Vec3f(0.2f, 0.28f, 0.1f), Vec3f(0, 1, 0), 0.005f, ParticleKind::Spray);
+    s.particles.add(Vec3f(0.05f, 0.05f, 0.1f), Vec3f(0, 0.3f, 0), 0.006f, ParticleKind::Bubble);
+    s.particles.add(Vec3f(0.05f, 0.15f, 0.1f), Vec3f(0.0f), 0.01f, ParticleKind::Negative);
+    const std::vector<int64_t> ids = s.particles.id;
+    writeFrame(scene, s, dir.path.string());
+
+    openvdb::io::File file(framePath(dir.path.string(), "points", 1));
+    file.open();
+    auto spray = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("spray"));
+    auto bubbles = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("bubbles"));
+    ASSERT_TRUE(spray && bubbles);
+    EXPECT_EQ(openvdb::points::pointCount(spray->tree()), 2u) << "markers are not spray";
+    EXPECT_EQ(openvdb::points::pointCount(bubbles->tree()), 1u);
+
+    std::set<int64_t> sprayIds;
+    for (auto leaf = spray->tree().cbeginLeaf(); leaf; ++leaf) {
+        for (const char* attr : {"P", "v", "pscale", "id"})
+            ASSERT_NE(leaf->attributeSet().find(attr), openvdb::points::AttributeSet::INVALID_POS)
+                << attr;
+        openvdb::points::AttributeHandle<openvdb::Vec3f> P(leaf->constAttributeArray("P"));
+        openvdb::points::AttributeHandle<openvdb::Vec3f> v(leaf->constAttributeArray("v"));
+        openvdb::points::AttributeHandle<int64_t> id(leaf->constAttributeArray("id"));
+        for (auto idx = leaf->beginIndexOn(); idx; ++idx) {
+            const Vec3d world = spray->transform().indexToWorld(
+                idx.getCoord().asVec3d() + Vec3d(P.get(*idx)));
+            sprayIds.insert(id.get(*idx));
+            if (id.get(*idx) == ids[0]) {
+                EXPECT_NEAR(world.x(), 0.1, 1e-5);
+                EXPECT_NEAR(world.y(), 0.25, 1e-5);
+                EXPECT_EQ(v.get(*idx), Vec3f(1, 2, 3));
+            }
+        }
+    }
+    EXPECT_EQ(sprayIds, (std::set<int64_t>{ids[0], ids[1]}));
+}
+
+TEST(ParticleLevelSet, SwitchedOffTheSceneBuildsNoParticleStagesAndSeedsNoMarkers)
+{
+    const Scene on = parseScene(tinyScene("on", 1), "/");
+    const Scene off = parseScene(
+        tinyScene("off", 1, R"(, "particle_level_set": { "enabled": false })"), "/");
+    Simulation simOn(on), simOff(off);
+    const auto namesOn = simOn.stageNames(), namesOff = simOff.stageNames();
+    auto has = [](const std::vector<std::string>& v, const char* n) {
+        return std::find(v.begin(), v.end(), n) != v.end();
+    };
+    EXPECT_TRUE(has(namesOn, "advectParticles"));
+    EXPECT_TRUE(has(namesOn, "correctLevelSet"));
+    EXPECT_FALSE(has(namesOff, "advectParticles"));
+    EXPECT_FALSE(has(namesOff, "correctLevelSet"));
+    EXPECT_GT(simOn.state().particles.size(), 0u);
+    EXPECT_EQ(simOff.state().particles.size(), 0u);
+    simOff.advanceFrame();
+    EXPECT_EQ(simOff.state().particles.size(), 0u);
+}
