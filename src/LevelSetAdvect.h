@@ -36,9 +36,11 @@ float sampleLevelSet(AccessorT& acc, const openvdb::Vec3d& ijk)
     return std::clamp(float(tools::QuadraticSampler::sample(acc, ijk)), lo, hi);
 }
 
-/// Reinitialise phi to |grad phi| = 1 on its band, trim the band back to its half width and
-/// flood the signs of the tiles inside. Normalising comes first: a full tank's only crossing is
-/// the one clipping makes at the edge of the kept region, and normalisation is what creates it.
+/// Reinitialise phi to |grad phi| = 1 on its band (LevelSetTracker's PDE), trim the band back to
+/// its half width and flood the signs of the tiles inside. Normalising comes first: a full
+/// tank's only crossing is the one clipping makes at the edge of the kept region, and
+/// normalisation is what turns it into band values. (FastSweeping's sdfToSdf was measured as
+/// the alternative: it lost the whole Zalesak sphere at 50^3 and ran 20x slower.)
 inline void reinitializeLevelSet(openvdb::FloatGrid& surface)
 {
     openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(surface);

@@ -258,6 +258,43 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
     p.compact(keep);
 }
 
+size_t deleteAtLocalMaxima(const FloatGrid& phi, ParticleSet& p)
+{
+    const math::Transform& xform = phi.transform();
+    const double dx = xform.voxelSize()[0];
+    const float tolerance = float(1e-3 * dx);
+    std::vector<uint8_t> keep(p.size(), 1);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
+        Accessor acc(phi.tree());
+        auto isLocalMax = [&](const Coord& c) {
+            const float v = acc.getValue(c);
+            for (int a = 0; a < 3; ++a)
+                for (int s = -1; s <= 1; s += 2) {
+                    Coord n = c;
+                    n[a] += s;
+                    if (acc.getValue(n) > v + tolerance) return false;
+                }
+            return true;
+        };
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            if (p.kind[i] != ParticleKind::Positive) continue;
+            // The cell centres the sphere may cover are the corners of the particle's block.
+            const Vec3d ijk = xform.worldToIndex(Vec3d(p.position[i]));
+            const Coord base(int(std::floor(ijk[0])), int(std::floor(ijk[1])),
+                             int(std::floor(ijk[2])));
+            const double r2 = std::pow(double(p.radius[i]) / dx, 2);
+            for (int d = 0; d < 8 && keep[i]; ++d) {
+                const Coord c = base.offsetBy(d & 1, (d >> 1) & 1, (d >> 2) & 1);
+                if ((c.asVec3d() - ijk).lengthSqr() <= r2 && isLocalMax(c))
+                    keep[i] = 0;
+            }
+        }
+    });
+    const size_t before = p.size();
+    p.compact(keep);
+    return before - p.size();
+}
+
 void deleteOutside(ParticleSet& p, const BBoxd& domain, const FloatGrid* solid)
 {
     std::vector<uint8_t> keep(p.size(), 1);

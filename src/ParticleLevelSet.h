@@ -63,6 +63,11 @@ std::pair<size_t, size_t> removeAndReincorporate(
 /// solid. Refill is seedMarkers.
 void deleteFarAndSurplus(const openvdb::FloatGrid& phi, ParticleSet& particles,
                          const PlsSettings& s, bool surplus);
+/// Delete positive markers whose sphere covers the centre of a liquid cell where phi is a local
+/// maximum (PhysBAM's rule): such a marker is carving an air pocket smaller than a cell into the
+/// liquid, which the projection cannot see, so the pocket's volume would simply be lost.
+/// Returns the number deleted.
+size_t deleteAtLocalMaxima(const openvdb::FloatGrid& phi, ParticleSet& particles);
 void deleteOutside(ParticleSet& particles, const openvdb::BBoxd& domain,
                    const openvdb::FloatGrid* solid);
 

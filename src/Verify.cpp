@@ -167,6 +167,10 @@ VerifyResult runVerify(const VerifyOptions& o)
             }
             s.particles.sortByLeaf(*s.xform);
         }
+        if (o.progress)
+            o.progress(n + 1, steps,
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                           .count());
     }
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     r.steps = steps;

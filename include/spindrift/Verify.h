@@ -4,6 +4,7 @@
 /// (Enright, Fedkiw, Ferziger, Mitchell 2002), particle level set against plain level set.
 #pragma once
 
+#include <functional>
 #include <string>
 
 namespace spindrift {
@@ -15,6 +16,8 @@ struct VerifyOptions {
     bool particleLevelSet = true;      ///< false: --method ls
     int particlesPerCell = 32;
     int reseedSteps = 20;              ///< reseed the markers every N steps (0 = never)
+    /// Called after each step with (step, steps, seconds so far), e.g. for a progress line.
+    std::function<void(int, int, double)> progress;
 };
 
 struct VerifyResult {

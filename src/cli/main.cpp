@@ -13,6 +13,8 @@
 #include <spindrift/Version.h>
 
 #include <CLI/CLI.hpp>
+
+#include <unistd.h>
 #include <tbb/global_control.h>
 
 #include <csignal>
@@ -144,6 +146,13 @@ int main(int argc, char** argv)
 
     if (*verify) {
         verifyOptions.particleLevelSet = method == "pls";
+        if (isatty(STDERR_FILENO) == 1)
+            verifyOptions.progress = [](int step, int steps, double seconds) {
+                std::fprintf(stderr, "\r\033[Kstep %d/%d  %.1f s  ETA %.0f s", step, steps,
+                             seconds, seconds / step * (steps - step));
+                if (step == steps) std::fprintf(stderr, "\n");
+                std::fflush(stderr);
+            };
         try {
             const VerifyResult r = runVerify(verifyOptions);
             const std::string dir = verifyOptions.outDir.empty()

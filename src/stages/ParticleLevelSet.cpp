@@ -53,6 +53,7 @@ public:
         reinitialize(phi);
         correctWithEscapedMarkers(phi, p, solid);
         adjustRadii(phi, p, mSettings);
+        deleteAtLocalMaxima(phi, p);
         const Vec3fGrid& mac = *s.velocity;
         removeAndReincorporate(phi, p, mSettings,
                                [&mac](const Vec3f& x) { return MacSampler(mac)(x); });
