@@ -4,7 +4,9 @@
 #include <spindrift/Assets.h>
 
 #include <openvdb/tools/Composite.h>
+#include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tree/LeafManager.h>
 
 #include <tbb/parallel_for.h>
 
@@ -129,12 +131,33 @@ FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes, const math::T
         tools::csgUnion(*result, *g);
     }
     if (clip && !result->tree().empty()) {
-        // Keep the liquid inside the domain: intersect with the domain box.
-        const BBoxd active = xform.indexToWorld(result->evalActiveVoxelBoundingBox());
+        // Keep the liquid inside the domain box: phi = max(phi, d_box), evaluated analytically on
+        // the liquid's band and on the box's own band where it crosses the liquid (rasterised
+        // only over the liquid's bounds, so a huge domain costs nothing). A CSG intersection with
+        // that partial box level set would not do: its band is an open surface there, and flood
+        // filling it can call the whole liquid outside.
         const BBoxd box = *clip;
-        FloatGrid::Ptr clipLs = rasterizeSdf(
-            [&](const Vec3d& p) { return boxSignedDistance(p, box); }, active, xform, halfWidth);
-        tools::csgIntersection(*result, *clipLs);
+        auto sdf = [&](const Vec3d& p) { return boxSignedDistance(p, box); };
+        const BBoxd active = xform.indexToWorld(result->evalActiveVoxelBoundingBox());
+        FloatGrid::Ptr faces = rasterizeSdf(sdf, active, xform, halfWidth);
+        FloatTree& tree = result->tree();
+        tree.topologyUnion(faces->tree());
+        const int pad = int(std::ceil(halfWidth));
+        tree.clip(CoordBBox(xform.worldToIndexCellCentered(box.min()) - Coord(pad),
+                            xform.worldToIndexCellCentered(box.max()) + Coord(pad)));
+        tree.voxelizeActiveTiles();  // the union may leave active tiles; they need max() too
+        const float background = tree.background();
+        tree::LeafManager<FloatTree> leaves(tree);
+        leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const float v = std::max(*it, float(sdf(xform.indexToWorld(it.getCoord()))));
+                if (v >= background) leaf.setValueOff(it.pos(), background);
+                else if (v <= -background) leaf.setValueOff(it.pos(), -background);
+                else it.setValue(v);
+            }
+        });
+        tools::pruneLevelSet(tree);
+        tools::signedFloodFill(tree);
     }
     return result;
 }

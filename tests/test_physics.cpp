@@ -352,3 +352,28 @@ TEST(Vorticity, ConfinementKeepsMoreSwirlingEnergy)
     EXPECT_EQ(std::count(plain.begin(), plain.end(), "applyForces"), 0);
     EXPECT_EQ(std::count(confined.begin(), confined.end(), "applyForces"), 1);
 }
+
+TEST(InitialState, LiquidKeepsItsExactVolumeWhateverTheDomainsSize)
+{
+    // The domain clip once emptied liquid lying farther than the band from every unclipped face
+    // of a tall domain. The volumes here are exact: a 0.4 m cube in a corner (walls extend it),
+    // a sphere afloat in the middle, and a box larger than the domain (the domain's volume).
+    for (const char* height : {"0.8", "0.9", "1.2", "3.2"}) {
+        const Scene scene = parseScene(std::string(R"({ "name": "corner",
+            "domain": { "min": [0,0,0], "max": [1.6,)") + height + R"(,0.8], "voxel_size": 0.025 },
+            "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.4,0.4] } ] } })",
+                                       "/");
+        EXPECT_NEAR(liquidVolume(makeInitialState(scene)), 0.064, 0.01 * 0.064) << height;
+    }
+    const Scene sphere = parseScene(R"({ "name": "drop",
+        "domain": { "min": [-2,-2,-2], "max": [2,2,2], "voxel_size": 0.025 },
+        "liquid": { "initial": [ { "type": "sphere", "center": [0,0,0], "radius": 0.2 } ] } })",
+                                    "/");
+    const double ball = 4.0 / 3.0 * M_PI * 0.008;
+    EXPECT_NEAR(liquidVolume(makeInitialState(sphere)), ball, 0.01 * ball);
+    const Scene full = parseScene(R"({ "name": "full",
+        "domain": { "min": [0,0,0], "max": [0.5,0.5,0.5], "voxel_size": 0.025 },
+        "liquid": { "initial": [ { "type": "box", "min": [-1,-1,-1], "max": [1,1,1] } ] } })",
+                                  "/");
+    EXPECT_NEAR(liquidVolume(makeInitialState(full)), 0.125, 0.01 * 0.125);
+}
