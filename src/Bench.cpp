@@ -4,6 +4,7 @@
 #include <spindrift/Simulation.h>
 
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <string>
 
@@ -11,8 +12,10 @@ namespace spindrift {
 
 namespace {
 
-/// The default scene's dam break with @a cells across x, in a domain @a scale times larger per
-/// axis (the liquid is the same; only the empty box grows).
+/// The default scene's dam break with @a cells across x, in a domain @a scale times longer and
+/// taller (x, y). The column spans the domain's depth (z) either way, so it touches the same
+/// walls and, for the 6 bench frames, reaches neither the far wall nor the top: the water and its
+/// motion are identical, only the empty box grows.
 Scene damBreak(int cells, double scale, int frames, bool pls = true)
 {
     char text[1200];
@@ -22,7 +25,7 @@ Scene damBreak(int cells, double scale, int frames, bool pls = true)
         "time": { "fps": 24, "frames": %d },
         "particle_level_set": { "enabled": %s },
         "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.4,0.4] } ] } })",
-                  1.6 * scale, 0.6 * scale, 0.4 * scale, dx, frames, pls ? "true" : "false");
+                  1.6 * scale, 0.6 * scale, 0.4, dx, frames, pls ? "true" : "false");
     return parseScene(text, "/");
 }
 
@@ -114,10 +117,10 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
                      r.particleBytes / double(std::max<uint64_t>(1, r.markers)));
 
     std::fprintf(out, "\n## Sparse scaling: the same water in a domain of 8x the box volume "
-                      "(64 cells across the tight box)\n\n");
+                      "(64 cells across the tight box; 2.83x longer and taller)\n\n");
     // Run both after the tables above so neither pays the process's warm-up.
     const DamResult tight = runDam(64, 1.0, frames);
-    const DamResult wide = runDam(64, 2.0, frames);
+    const DamResult wide = runDam(64, std::sqrt(8.0), frames);
     std::fprintf(out, "| domain | s/frame | state MB | active voxels |\n|---|---|---|---|\n");
     std::fprintf(out, "| tight | %.3f | %.1f | %llu |\n", tight.secondsPerFrame, tight.stateMB,
                  (unsigned long long)tight.liquidVoxels);
