@@ -3,6 +3,9 @@
 
 #include <spindrift/Simulation.h>
 
+#include <openvdb/tools/PointIndexGrid.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -53,7 +56,31 @@ struct DamResult {
     double markerSubsteps = 0;    ///< sum over substeps of the markers moved and corrected
     double particleBytes = 0;     ///< ParticleSet memory at the end
     uint64_t markers = 0;
+    double sortSeconds = 0;       ///< ParticleSet::sortByLeaf on the final particles
+    double indexGridSeconds = 0;  ///< tools::createPointIndexGrid on the same positions
 };
+
+/// The PointArray interface OpenVDB's point partitioner reads.
+struct PositionArray {
+    using PosType = openvdb::Vec3R;
+    const std::vector<openvdb::Vec3f>* positions;
+    size_t size() const { return positions->size(); }
+    void getPos(size_t n, PosType& xyz) const { xyz = (*positions)[n]; }
+};
+
+/// Seconds per call of @a f, the best of three (the machine is shared and noisy).
+template<typename F>
+double bestOfThree(F&& f)
+{
+    double best = 1e30;
+    for (int k = 0; k < 3; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        f();
+        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+                                  .count());
+    }
+    return best;
+}
 
 DamResult runDam(int cells, double scale, int frames, bool pls = true)
 {
@@ -78,6 +105,35 @@ DamResult runDam(int cells, double scale, int frames, bool pls = true)
     for (const auto& [name, sec] : stage) r.stageShare[name] = 100.0 * sec / total;
     r.stateMB = stateMemoryMB(sim.state());
     r.particleBytes = double(sim.state().particles.memoryBytes());
+    if (pls) {
+        // Finding a leaf's particles: our leaf-sorted arrays against OpenVDB's PointIndexGrid.
+        // The sort runs every substep on markers that moved by up to a cell since the last
+        // one: time it on copies jittered by up to +-0.5 dx (a sorted input would be free).
+        const openvdb::math::Transform& xform = *sim.state().xform;
+        const float dx = float(sim.state().voxelSize());
+        ParticleSet copy;
+        r.sortSeconds = 1e30;
+        for (int k = 0; k < 3; ++k) {
+            copy = sim.state().particles;
+            for (size_t i = 0; i < copy.size(); ++i) {
+                const uint64_t h = (i + 1) * 0x9E3779B97F4A7C15ull * uint64_t(k + 1);
+                copy.position[i] += dx * (openvdb::Vec3f(float(h & 0xFF), float((h >> 8) & 0xFF),
+                                                         float((h >> 16) & 0xFF)) / 255.0f -
+                                          openvdb::Vec3f(0.5f));
+            }
+            const auto t0 = std::chrono::steady_clock::now();
+            copy.sortByLeaf(xform);  // once per copy: a second call would see sorted input
+            r.sortSeconds = std::min(
+                r.sortSeconds,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        }
+        const PositionArray array{&copy.position};
+        r.indexGridSeconds = bestOfThree([&] {
+            auto grid = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(
+                array, xform);
+            (void)grid;
+        });
+    }
     return r;
 }
 
@@ -110,11 +166,14 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
 
     std::fprintf(out, "\n## Particle level set throughput (the dam breaks above)\n\n"
                       "| cells across | particles | particles/s (advected + corrected) | "
-                      "bytes/particle |\n|---|---|---|---|\n");
+                      "bytes/particle | leaf sort ms | PointIndexGrid build ms |\n"
+                      "|---|---|---|---|---|---|\n");
     for (const auto& [n, r] : withPls)
-        std::fprintf(out, "| %d | %llu | %.3g | %.1f |\n", n, (unsigned long long)r.markers,
+        std::fprintf(out, "| %d | %llu | %.3g | %.1f | %.1f | %.1f |\n", n,
+                     (unsigned long long)r.markers,
                      r.markerSubsteps / std::max(1e-9, r.plsSeconds),
-                     r.particleBytes / double(std::max<uint64_t>(1, r.markers)));
+                     r.particleBytes / double(std::max<uint64_t>(1, r.markers)),
+                     1e3 * r.sortSeconds, 1e3 * r.indexGridSeconds);
 
     std::fprintf(out, "\n## Sparse scaling: the same water in a domain of 8x the box volume "
                       "(64 cells across the tight box; 2.83x longer and taller)\n\n");

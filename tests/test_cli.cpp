@@ -6,8 +6,10 @@
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 using namespace spindrift::test;
@@ -277,4 +279,34 @@ TEST(Cli, DefaultSceneIsValid)
     EXPECT_EQ(runCli({"check", std::string(SPINDRIFT_SOURCE_DIR) + "/scenes/dam_break.json"}, out,
                      dir.path), 0) << out;
     EXPECT_NE(out.find("\"name\": \"dam_break\""), std::string::npos);
+}
+
+TEST(Cli, VerifyWritesBothShapesAndReportsJson)
+{
+    TempDir dir("cli_verify");
+    std::string out;
+    const std::string outDir = (dir.path / "v").string();
+    ASSERT_EQ(runCli({"verify", "deformation", "--resolution", "16", "--method", "ls", "--out",
+                      outDir, "--json"},
+                     out, dir.path),
+              0)
+        << out;
+    const nlohmann::json j = nlohmann::json::parse(out.substr(out.find('{')));
+    EXPECT_EQ(j["case"], "deformation");
+    EXPECT_EQ(j["method"], "ls");
+    EXPECT_EQ(j["resolution"], 16);
+    EXPECT_TRUE(std::isfinite(j["volume_change"].get<double>()));
+    EXPECT_GE(j["shape_error"].get<double>(), 0.0);
+    EXPECT_TRUE(fs::exists(outDir + "/initial.vdb"));
+    EXPECT_TRUE(fs::exists(outDir + "/final.vdb"));
+}
+
+TEST(Cli, VerifyRejectsAnUnknownCaseAndATinyGrid)
+{
+    TempDir dir("cli_verify_bad");
+    std::string out;
+    EXPECT_EQ(runCli({"verify", "teapot"}, out, dir.path), 2) << out;
+    EXPECT_NE(out.find("teapot"), std::string::npos) << out;
+    EXPECT_EQ(runCli({"verify", "zalesak", "--resolution", "4"}, out, dir.path), 2) << out;
+    EXPECT_NE(out.find("--resolution"), std::string::npos) << out;
 }

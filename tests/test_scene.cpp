@@ -697,3 +697,31 @@ TEST_F(SceneFiles, DirectoryIsNotAReadableSceneFile)
         EXPECT_EQ(std::string(e.what()), dir + ": cannot read scene file");
     }
 }
+
+TEST(SceneParse, ParticleLevelSetKeysAreRead)
+{
+    const Scene d = parseScene("{}", "/");
+    EXPECT_TRUE(d.pls.enabled);
+    EXPECT_EQ(d.pls.particlesPerCell, 32);
+    EXPECT_EQ(d.pls.reseedFrames, 20);
+    EXPECT_TRUE(d.pls.removedParticles);
+    const Scene s = parseScene(R"({"particle_level_set": {"enabled": false,
+        "particles_per_cell": 16, "reseed_frames": 0, "removed_particles": false}})",
+                               "/");
+    EXPECT_FALSE(s.pls.enabled);
+    EXPECT_EQ(s.pls.particlesPerCell, 16);
+    EXPECT_EQ(s.pls.reseedFrames, 0);
+    EXPECT_FALSE(s.pls.removedParticles);
+}
+
+TEST(SceneErrors, ParticleLevelSetValuesAreChecked)
+{
+    EXPECT_EQ(errorOf(R"({"particle_level_set": {"particles_per_cell": 0}})"),
+              "particle_level_set.particles_per_cell: must be >= 1, got 0");
+    EXPECT_EQ(errorOf(R"({"particle_level_set": {"reseed_frames": -1}})"),
+              "particle_level_set.reseed_frames: must be >= 0, got -1");
+    EXPECT_EQ(errorOf(R"({"particle_level_set": {"enabled": 1}})"),
+              "particle_level_set.enabled: expected true or false, got 1");
+    EXPECT_EQ(errorOf(R"({"particle_level_set": {"particles": 8}})"),
+              R"(particle_level_set: unknown key "particles")");
+}
