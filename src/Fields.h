@@ -26,6 +26,19 @@ void fitVelocityTopology(SimState& state, int bandCells);
 /// the scene sets solver.extrapolation_cells.
 int extrapolationCells(const Scene& scene);
 
+/// The 4^3 sub-sample points of cell @a ijk (index space), for volume fractions.
+constexpr int kSubSamplesPerAxis = 4;
+constexpr int kSubSamples = kSubSamplesPerAxis * kSubSamplesPerAxis * kSubSamplesPerAxis;
+template<typename F>
+void forEachSubSample(const openvdb::Coord& ijk, F&& f)
+{
+    constexpr int n = kSubSamplesPerAxis;
+    for (int a = 0; a < n; ++a)
+        for (int b = 0; b < n; ++b)
+            for (int c = 0; c < n; ++c)
+                f(ijk.asVec3d() + (openvdb::Vec3d(a, b, c) + 0.5) / n - 0.5);
+}
+
 /// Fraction of cell @a ijk where the trilinear interpolant of phi is negative, from 4^3
 /// sub-samples when the interface may cross the cell (|phi| < dx), else 0 or 1. Unlike the
 /// smeared Heaviside clamp(1/2 - phi/dx) it stays right for sheets thinner than a cell, whose
@@ -36,15 +49,11 @@ double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
     const float centre = phi.getValue(ijk);
     if (centre >= dx) return 0.0;
     if (centre <= -dx) return 1.0;
-    constexpr int n = 4;
     int wet = 0;
-    for (int a = 0; a < n; ++a)
-        for (int b = 0; b < n; ++b)
-            for (int c = 0; c < n; ++c) {
-                const openvdb::Vec3d x = ijk.asVec3d() + (openvdb::Vec3d(a, b, c) + 0.5) / n - 0.5;
-                if (openvdb::tools::BoxSampler::sample(phi, x) < 0) ++wet;
-            }
-    return double(wet) / (n * n * n);
+    forEachSubSample(ijk, [&](const openvdb::Vec3d& x) {
+        wet += openvdb::tools::BoxSampler::sample(phi, x) < 0;
+    });
+    return double(wet) / kSubSamples;
 }
 
 /// Largest |u| component magnitude over the active faces (m/s).

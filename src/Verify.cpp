@@ -69,26 +69,26 @@ Case makeCase(const std::string& name)
 }
 
 /// Volume of the symmetric difference of the two liquids (the L1 norm of the difference of
-/// their Heavisides), from 4^3 sub-samples of each cell the interfaces may cross.
+/// their Heavisides), from sub-samples of each cell the interfaces may cross. Only the two bands
+/// are visited: elsewhere both grids hold +-background and agree or are both far from a surface.
 double heavisideDifference(const FloatGrid& a, const FloatGrid& b, const CoordBBox& cells)
 {
     const double dx = a.voxelSize()[0];
+    MaskTree bands(a.tree(), false, TopologyCopy());
+    bands.topologyUnion(b.tree());
     auto fa = a.getConstAccessor();
     auto fb = b.getConstAccessor();
-    constexpr int n = 4;
     double sum = 0;
-    for (auto ijk = cells.begin(); ijk; ++ijk) {
-        const float pa = fa.getValue(*ijk), pb = fb.getValue(*ijk);
+    for (auto it = bands.cbeginValueOn(); it; ++it) {
+        const Coord ijk = it.getCoord();
+        if (!cells.isInside(ijk)) continue;
+        const float pa = fa.getValue(ijk), pb = fb.getValue(ijk);
         if ((pa >= dx && pb >= dx) || (pa <= -dx && pb <= -dx)) continue; // both dry or both wet
         int differ = 0;
-        for (int i = 0; i < n; ++i)
-            for (int j = 0; j < n; ++j)
-                for (int k = 0; k < n; ++k) {
-                    const Vec3d x = (*ijk).asVec3d() + (Vec3d(i, j, k) + 0.5) / n - 0.5;
-                    differ += (tools::BoxSampler::sample(fa, x) < 0) !=
-                              (tools::BoxSampler::sample(fb, x) < 0);
-                }
-        sum += double(differ) / (n * n * n);
+        forEachSubSample(ijk, [&](const Vec3d& x) {
+            differ += (tools::BoxSampler::sample(fa, x) < 0) != (tools::BoxSampler::sample(fb, x) < 0);
+        });
+        sum += double(differ) / kSubSamples;
     }
     return sum * dx * dx * dx;
 }
@@ -109,7 +109,9 @@ VerifyResult runVerify(const VerifyOptions& o)
     if (o.resolution < 8) throw InputError("--resolution: must be >= 8, got " +
                                            std::to_string(o.resolution));
     const Case c = makeCase(o.caseName);
-    const std::string dir = o.outDir.empty() ? "out/verify/" + o.caseName : o.outDir;
+    VerifyResult r;
+    r.outDir = o.outDir.empty() ? "out/verify/" + o.caseName : o.outDir;
+    const std::string& dir = r.outDir;
     std::filesystem::create_directories(dir);
 
     SimState s;
@@ -131,7 +133,6 @@ VerifyResult runVerify(const VerifyOptions& o)
     const CoordBBox cells(Coord(0), s.cells - Coord(1));
     if (o.particleLevelSet) seedMarkers(*s.surface, cells, s.particles, pls, 0);
 
-    VerifyResult r;
     r.initialVolume = liquidVolume(s);
     const auto start = std::chrono::steady_clock::now();
     const int steps = int(std::ceil(c.duration / (dx / c.maxSpeed)));

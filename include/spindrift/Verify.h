@@ -28,6 +28,7 @@ struct VerifyResult {
     double seconds = 0;
     int steps = 0;
     size_t particles = 0;     ///< markers at the end
+    std::string outDir;       ///< where initial.vdb and final.vdb went
 };
 
 /// Run a case, write DIR/initial.vdb and DIR/final.vdb (grid "surface"). Throws InputError for

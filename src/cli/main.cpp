@@ -155,9 +155,6 @@ int main(int argc, char** argv)
             };
         try {
             const VerifyResult r = runVerify(verifyOptions);
-            const std::string dir = verifyOptions.outDir.empty()
-                                        ? "out/verify/" + verifyOptions.caseName
-                                        : verifyOptions.outDir;
             if (json) {
                 std::printf("{\"case\": \"%s\", \"method\": \"%s\", \"resolution\": %d, "
                             "\"volume_change\": %.6g, \"shape_error\": %.6g, "
@@ -173,7 +170,7 @@ int main(int argc, char** argv)
                             verifyOptions.caseName.c_str(), method.c_str(),
                             verifyOptions.resolution, 100 * r.volumeChange, r.shapeError,
                             100 * r.shapeErrorRelative, r.steps, r.seconds, r.particles,
-                            dir.c_str());
+                            r.outDir.c_str());
             }
             return kOk;
         } catch (const InputError& e) {
