@@ -175,6 +175,8 @@ void writeCheckpoint(const Scene& scene, const SimState& state, const std::strin
                                  [](ParticleKind) { return true; }, true));
     MetaMap meta = fileMetadata(scene, state);
     meta.insertMeta("last_reseed_frame", Int32Metadata(state.lastReseedFrame));
+    meta.insertMeta("volume_target", DoubleMetadata(state.volumeTarget));
+    meta.insertMeta("volume_error_integral", DoubleMetadata(state.volumeErrorIntegral));
     meta.insertMeta("scene_fingerprint", StringMetadata(sceneFingerprint(scene)));
     meta.insertMeta("cells", Vec3IMetadata(Vec3i(state.cells.x(), state.cells.y(),
                                                  state.cells.z())));
@@ -208,6 +210,8 @@ SimState readCheckpoint(const Scene& scene, const std::string& dir)
     if (file.hasGrid("collider")) s.collider = gridPtrCast<FloatGrid>(file.readGrid("collider"));
     s.xform = s.surface->transform().copy();
     s.lastReseedFrame = meta->metaValue<int32_t>("last_reseed_frame");
+    s.volumeTarget = meta->metaValue<double>("volume_target");
+    s.volumeErrorIntegral = meta->metaValue<double>("volume_error_integral");
     if (file.hasGrid("particles")) {
         s.particles = fromPointsGrid(*gridPtrCast<points::PointDataGrid>(file.readGrid("particles")));
         s.particles.sortByLeaf(*s.xform);

@@ -26,20 +26,20 @@ void fitVelocityTopology(SimState& state, int bandCells);
 /// the scene sets solver.extrapolation_cells.
 int extrapolationCells(const Scene& scene);
 
-/// The 4^3 sub-sample points of cell @a ijk (index space), for volume fractions.
-constexpr int kSubSamplesPerAxis = 4;
-constexpr int kSubSamples = kSubSamplesPerAxis * kSubSamplesPerAxis * kSubSamplesPerAxis;
+/// The 64 sub-sample points of cell @a ijk (index space), for volume fractions: a rank-1
+/// (Korobov) lattice, point i at ((i + 1/2)/64, {(19 i + 1/2)/64}, {(41 i + 1/2)/64}) - 1/2.
+/// Each axis sees 64 distinct offsets, so a flat surface's measured volume moves in steps of
+/// 1/64 of a cell as it rises, where a 4^3 grid of samples would jump by quarter cells.
+constexpr int kSubSamples = 64;
 template<typename F>
 void forEachSubSample(const openvdb::Coord& ijk, F&& f)
 {
-    constexpr int n = kSubSamplesPerAxis;
-    for (int a = 0; a < n; ++a)
-        for (int b = 0; b < n; ++b)
-            for (int c = 0; c < n; ++c)
-                f(ijk.asVec3d() + (openvdb::Vec3d(a, b, c) + 0.5) / n - 0.5);
+    for (int i = 0; i < kSubSamples; ++i)
+        f(ijk.asVec3d() + (openvdb::Vec3d(i, (19 * i) % kSubSamples, (41 * i) % kSubSamples) +
+                           0.5) / kSubSamples - 0.5);
 }
 
-/// Fraction of cell @a ijk where the trilinear interpolant of phi is negative, from 4^3
+/// Fraction of cell @a ijk where the trilinear interpolant of phi is negative, from its 64
 /// sub-samples when the interface may cross the cell (|phi| < dx), else 0 or 1. Unlike the
 /// smeared Heaviside clamp(1/2 - phi/dx) it stays right for sheets thinner than a cell, whose
 /// phi never reaches -dx/2 (the smeared form counts them as half a cell thick).
@@ -49,9 +49,27 @@ double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
     const float centre = phi.getValue(ijk);
     if (centre >= dx) return 0.0;
     if (centre <= -dx) return 1.0;
+    // The cell spans the eight trilinear octants around its centre: read the 27 values once.
+    float v[3][3][3];
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+            for (int c = 0; c < 3; ++c) v[a][b][c] = phi.getValue(ijk.offsetBy(a - 1, b - 1, c - 1));
     int wet = 0;
     forEachSubSample(ijk, [&](const openvdb::Vec3d& x) {
-        wet += openvdb::tools::BoxSampler::sample(phi, x) < 0;
+        int lo[3];
+        double t[3];
+        for (int d = 0; d < 3; ++d) {
+            const double o = x[d] - ijk[d];  // in (-1/2, 1/2)
+            lo[d] = o < 0 ? 0 : 1;
+            t[d] = o < 0 ? o + 1 : o;
+        }
+        auto at = [&](int i, int j, int k) { return double(v[lo[0] + i][lo[1] + j][lo[2] + k]); };
+        const double x00 = at(0, 0, 0) + t[2] * (at(0, 0, 1) - at(0, 0, 0));
+        const double x01 = at(0, 1, 0) + t[2] * (at(0, 1, 1) - at(0, 1, 0));
+        const double x10 = at(1, 0, 0) + t[2] * (at(1, 0, 1) - at(1, 0, 0));
+        const double x11 = at(1, 1, 0) + t[2] * (at(1, 1, 1) - at(1, 1, 0));
+        const double y0 = x00 + t[1] * (x01 - x00), y1 = x10 + t[1] * (x11 - x10);
+        wet += y0 + t[0] * (y1 - y0) < 0;
     });
     return double(wet) / kSubSamples;
 }

@@ -60,6 +60,8 @@ void RunReport::addFrame(const FrameStats& s)
         {"max_velocity", s.maxVelocity},
         {"max_cfl", s.maxCfl},
         {"liquid_volume", s.liquidVolume},
+        {"volume_control", {{"target", s.volumeTarget},
+                            {"max_divergence", s.maxVolumeDivergence}}},
         {"liquid_voxels", s.liquidVoxels},
         {"velocity_voxels", s.velocityVoxels},
         {"particles", {{"markers", s.markerParticles},

@@ -537,6 +537,16 @@ PlsSpec parsePls(const Json& root)
     return s;
 }
 
+VolumeControlSpec parseVolumeControl(const Json& liquid)
+{
+    const std::string path = "liquid.volume_control";
+    const Json& j = getObject("liquid", liquid, "volume_control", {"enabled", "time_constant"});
+    VolumeControlSpec v;
+    v.enabled = getBool(path, j, "enabled", v.enabled);
+    v.timeConstant = getNumber(path, j, "time_constant", v.timeConstant, kPositive);
+    return v;
+}
+
 SolverSpec parseSolver(const Json& root)
 {
     const std::string path = "solver";
@@ -672,8 +682,9 @@ Scene parseTree(const Json& root, const std::string& baseDir)
     scene.physics = parsePhysics(root);
     scene.solver = parseSolver(root);
     scene.pls = parsePls(root);
-    const Json& liquid = getObject("", root, "liquid", {"initial"});
+    const Json& liquid = getObject("", root, "liquid", {"initial", "volume_control"});
     scene.liquid.initial = parseShapes("liquid.initial", find(liquid, "initial"), base);
+    scene.liquid.volumeControl = parseVolumeControl(liquid);
     scene.colliders = parseShapes("colliders", find(root, "colliders"), base);
     const Json& spray = getObject("", root, "spray", {"coupling"});
     scene.spray.coupling = getEnum("spray", spray, "coupling", scene.spray.coupling,
@@ -784,7 +795,9 @@ std::string sceneToJson(const Scene& scene)
                                {"particles_per_cell", scene.pls.particlesPerCell},
                                {"reseed_frames", scene.pls.reseedFrames},
                                {"removed_particles", scene.pls.removedParticles}};
-    j["liquid"] = {{"initial", shapesToJson(scene.liquid.initial)}};
+    j["liquid"] = {{"initial", shapesToJson(scene.liquid.initial)},
+                   {"volume_control", {{"enabled", scene.liquid.volumeControl.enabled},
+                                       {"time_constant", scene.liquid.volumeControl.timeConstant}}}};
     j["colliders"] = shapesToJson(scene.colliders);
     j["spray"] = {{"coupling", nameOf(scene.spray.coupling, kCouplingNames)}};
 

@@ -87,6 +87,7 @@ SimState makeInitialState(const Scene& scene)
     s.pressure = FloatGrid::create(0.0f);
     s.pressure->setTransform(s.xform->copy());
     s.pressure->setName("pressure");
+    s.volumeTarget = liquidVolume(s);
     return s;
 }
 

@@ -117,6 +117,8 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         stats.pressureUnknowns = diag.pressureUnknowns;
         stats.pressureIterationsTotal += diag.pressureIterations;
         stats.pressureSolveSeconds += diag.pressureSolveSeconds;
+        stats.maxVolumeDivergence =
+            std::max(stats.maxVolumeDivergence, std::abs(diag.volumeDivergence));
         if (hasNonFinite(*mState.velocity) || hasNonFinite(*mState.surface))
             throw SimulationError("the solver produced NaN or infinite values in frame " +
                                   std::to_string(stats.frame) + ", substep " +
@@ -136,6 +138,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     stats.bubbleParticles = mState.particles.count(ParticleKind::Bubble);
     stats.velocityVoxels = mState.velocity->activeVoxelCount();
     stats.liquidVolume = liquidVolume(mState);
+    stats.volumeTarget = mState.volumeTarget;
     stats.wallSeconds = std::chrono::duration<double>(Clock::now() - frameStart).count();
     stats.peakMemoryMB = peakMemoryMB();
     return stats;

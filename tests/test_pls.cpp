@@ -323,7 +323,7 @@ TEST(Verify, DeformedSphereReturnsWithAFifthOfTheLevelSetsErrors)
     EXPECT_LT(std::abs(pls.volumeChange), 0.2 * std::abs(ls.volumeChange));
     EXPECT_LT(pls.shapeError, 0.2 * ls.shapeError);
     // The exact initial volume (4/3) pi 0.15^3 is what the grid measures at the start, to the
-    // sub-sampling's resolution (a cell in 4^3 samples: ~1 %).
+    // sub-sampling's resolution (64 lattice samples per cell: ~1 %).
     EXPECT_NEAR(pls.initialVolume, 4.0 / 3.0 * M_PI * std::pow(0.15, 3), 0.015 * 0.0141372);
 
     for (const char* f : {"initial.vdb", "final.vdb"}) {
@@ -351,15 +351,17 @@ TEST(Verify, ZalesakSphereKeepsMoreOfItsVolumeAndSlotWithParticles)
 namespace {
 
 struct VolumeHistory {
-    double initial = 0, worstFirstSecond = 0, worst = 0;
+    double initial = 0, worstFirstSecond = 0, worst = 0, finalTarget = 0;
     uint64_t removed = 0;
 };
 
-/// The default scene (80 x 30 x 20 cells of 2 cm) for 48 frames, the particle level set on or off.
-VolumeHistory damBreakVolumes(bool pls)
+/// The default scene (80 x 40 x 20 cells of 2 cm) for 48 frames, the particle level set and
+/// volume control on or off.
+VolumeHistory damBreakVolumes(bool pls, bool volumeControl)
 {
     Scene scene = loadScene(std::string(SPINDRIFT_SOURCE_DIR) + "/scenes/dam_break.json");
     scene.pls.enabled = pls;
+    scene.liquid.volumeControl.enabled = volumeControl;
     Simulation sim(scene);
     VolumeHistory h;
     h.initial = liquidVolume(sim.state());
@@ -369,28 +371,40 @@ VolumeHistory damBreakVolumes(bool pls)
         h.worst = std::max(h.worst, change);
         if (f <= 24) h.worstFirstSecond = std::max(h.worstFirstSecond, change);
         h.removed = std::max<uint64_t>(h.removed, st.sprayParticles + st.bubbleParticles);
+        h.finalTarget = st.volumeTarget;
     }
-    std::printf("dam break (%s): largest volume change %.2f %% in the first second, %.2f %% over "
-                "2 s; up to %llu removed particles\n",
-                pls ? "particle level set" : "plain level set", 100 * h.worstFirstSecond,
-                100 * h.worst, (unsigned long long)h.removed);
+    std::printf("dam break (%s, volume control %s): largest volume change %.2f %% in the first "
+                "second, %.2f %% over 2 s; up to %llu removed particles\n",
+                pls ? "particle level set" : "plain level set", volumeControl ? "on" : "off",
+                100 * h.worstFirstSecond, 100 * h.worst, (unsigned long long)h.removed);
     return h;
 }
 
 } // namespace
 
-TEST(DamBreak, ParticleLevelSetHoldsTheVolumeAndHalvesTheLevelSetsLoss)
+TEST(DamBreak, DefaultSceneHoldsItsVolumeWithinTwoPercentOverTwoSeconds)
 {
-    // Measured: PLS within 1.1 % through the first second (the surge and the run-up at the far
-    // wall), 8.2 % lost by 2 s as the wave collapses into sub-cell sheets at this coarse 2 cm
-    // grid; the plain level set loses 16.3 %. The 2 % over 2 s is not met yet.
+    // The shipped scene as a user runs it: particle level set and volume control on. Measured:
+    // within 1.4 % at every frame (the worst as the returning wave breaks, near frame 28).
     const Scene scene = loadScene(std::string(SPINDRIFT_SOURCE_DIR) + "/scenes/dam_break.json");
     ASSERT_TRUE(scene.pls.enabled) << "the particle level set is on by default";
-    const VolumeHistory pls = damBreakVolumes(true);
-    EXPECT_NEAR(pls.initial, 0.4 * 0.4 * 0.4, 0.01 * 0.064) << "the column's exact volume";
+    ASSERT_TRUE(scene.liquid.volumeControl.enabled) << "volume control is on by default";
+    const VolumeHistory h = damBreakVolumes(true, true);
+    EXPECT_NEAR(h.initial, 0.4 * 0.4 * 0.4, 0.01 * 0.064) << "the column's exact volume";
+    EXPECT_LT(h.worst, 0.02);
+    EXPECT_NEAR(h.finalTarget, h.initial, 1e-3 * h.initial)
+        << "the tank is tall enough that no water leaves through its open top";
+    EXPECT_GT(h.removed, 0u) << "the surge throws spray and traps bubbles";
+}
+
+TEST(DamBreak, ParticleLevelSetAloneHalvesThePlainLevelSetsLoss)
+{
+    // Without volume control. Measured: PLS within 1 % through the first second (the surge and
+    // the run-up at the far wall), 8 % lost by 2 s as the wave breaks into sheets thinner than
+    // the 2 cm cells; the plain level set loses 16 %.
+    const VolumeHistory pls = damBreakVolumes(true, false);
     EXPECT_LT(pls.worstFirstSecond, 0.02);
-    EXPECT_GT(pls.removed, 0u) << "the surge throws spray and traps bubbles";
-    const VolumeHistory ls = damBreakVolumes(false);
+    const VolumeHistory ls = damBreakVolumes(false, false);
     EXPECT_EQ(ls.removed, 0u);
     EXPECT_LT(pls.worst, 0.65 * ls.worst);
 }

@@ -85,8 +85,20 @@ struct PlsSpec {
     bool removedParticles = true; ///< escaped markers become spray and bubbles
 };
 
+/// Volume control (Kim et al. 2007, "Simulation of bubbles in foam with the volume control
+/// method"): the projection asks every liquid cell for the divergence
+/// c = -(x / tau + integral(x) / (16 tau^2)) / (1 + x), where x is the relative error of the
+/// level set's volume against its target (the initial volume minus what left through open
+/// sides). It returns the volume the interface tracking loses below the grid's resolution
+/// (splashing sheets and drops); the motion itself is left alone. Keys: "liquid.volume_control".
+struct VolumeControlSpec {
+    bool enabled = true;
+    double timeConstant = 0.05; ///< tau (s): how fast a volume error is returned
+};
+
 struct LiquidSpec {
     std::vector<ShapeSpec> initial;
+    VolumeControlSpec volumeControl;
 };
 
 struct SpraySpec {

@@ -26,6 +26,8 @@ struct SimState {
     openvdb::FloatGrid::Ptr collider;     ///< collider level set (phi < 0 solid); null: none
     ParticleSet particles;                ///< markers, spray and bubbles (empty: no PLS)
     int lastReseedFrame = 0;              ///< frame of the last particle reseed
+    double volumeTarget = 0;              ///< liquid volume to hold (m^3): initial - outflow
+    double volumeErrorIntegral = 0;       ///< time integral of the relative volume error (s)
     double time = 0;                      ///< simulated seconds
     int frame = 0;                        ///< number of completed frames
 

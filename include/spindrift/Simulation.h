@@ -29,6 +29,7 @@ struct SubstepDiagnostics {
     bool pressureConverged = true;
     uint64_t pressureUnknowns = 0;
     double pressureSolveSeconds = 0; ///< CG alone (assembly excluded)
+    double volumeDivergence = 0;     ///< divergence volume control asked of the liquid (1/s)
 };
 
 struct FrameStats {
@@ -41,6 +42,8 @@ struct FrameStats {
     double wallSeconds = 0;
     std::vector<std::pair<std::string, double>> stageSeconds; ///< in stage order
     double liquidVolume = 0;    ///< m^3
+    double volumeTarget = 0;    ///< m^3, what volume control holds the liquid to
+    double maxVolumeDivergence = 0; ///< largest |divergence| volume control asked for (1/s)
     uint64_t liquidVoxels = 0;  ///< active voxels of the level set band
     uint64_t velocityVoxels = 0;
     int pressureIterations = 0; ///< largest over the substeps

@@ -11,6 +11,7 @@
 #include "../LevelSetAdvect.h"
 #include "../MacSampler.h"
 #include "../Stage.h"
+#include "../VolumeControl.h"
 
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetTracker.h>
@@ -58,6 +59,8 @@ public:
     void run(SimState& s, StepContext& ctx) override
     {
         const double h = ctx.dt / s.voxelSize();
+        // What u^n carries out through open sides leaves the liquid volume's target too.
+        s.volumeTarget = std::max(0.0, s.volumeTarget - ctx.dt * openSideOutflow(s, ctx.scene));
         Vec3fTree::Ptr velocity = advectVelocity(s, h);
         advectLevelSet(s, h);
         s.velocity->setTree(velocity);

@@ -18,6 +18,7 @@
 #include "../Boundary.h"
 #include "../Fields.h"
 #include "../Stage.h"
+#include "../VolumeControl.h"
 
 #include <openvdb/math/ConjGradient.h>
 #include <openvdb/tools/PoissonSolver.h>
@@ -115,6 +116,11 @@ public:
         Vector b{Index32(n), 0.0};
         std::vector<uint8_t> dirichlet(n, 0);
         assemble(s, *index, A, b, dirichlet);
+        // Volume control asks every liquid cell for the same divergence: sum_f u.n = c dx.
+        const double c = volumeControlDivergence(s, mScene.liquid.volumeControl, ctx.dt);
+        ctx.diag.volumeDivergence = c;
+        if (c != 0)
+            for (Index32 r = 0; r < Index32(n); ++r) b[r] += c * s.voxelSize();
         fixNeumannBodies(A, b, dirichlet);
 
         Vector q{Index32(n), 0.0};

@@ -1,0 +1,69 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "VolumeControl.h"
+
+#include "Boundary.h"
+#include "Fields.h"
+
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <vector>
+
+namespace spindrift {
+
+double volumeControlDivergence(SimState& s, const VolumeControlSpec& spec, double dt)
+{
+    if (!spec.enabled || s.volumeTarget <= 0) return 0;
+    const double x = (liquidVolume(s) - s.volumeTarget) / s.volumeTarget;
+    const double tau = spec.timeConstant, limit = 0.2 / tau;
+    const double integral = s.volumeErrorIntegral + x * dt;
+    const double c = -(x / tau + integral / (16 * tau * tau)) / (1 + x);
+    if (std::abs(c) >= limit) return std::clamp(c, -limit, limit);
+    s.volumeErrorIntegral = integral;
+    return c;
+}
+
+double openSideOutflow(const SimState& s, const Scene& scene)
+{
+    using namespace openvdb;
+    std::vector<int> open;
+    for (int side = 0; side < 6; ++side)
+        if (scene.domain.boundary[side] == BoundaryType::Open) open.push_back(side);
+    if (open.empty()) return 0;
+    // Only the domain's outermost cell layers on open sides matter: visit the velocity leaves
+    // (liquid cells plus a band, no tiles) that touch them.
+    tree::LeafManager<const Vec3fTree> leaves(s.velocity->tree());
+    const double area = s.voxelSize() * s.voxelSize();
+    return tbb::parallel_reduce(
+        leaves.leafRange(), 0.0,
+        [&](const tree::LeafManager<const Vec3fTree>::LeafRange& range, double sum) {
+            FluidBoundary fb(s, scene);
+            for (auto leaf = range.begin(); leaf; ++leaf) {
+                const CoordBBox box = leaf->getNodeBoundingBox();
+                for (int side : open) {
+                    const int a = side / 2;
+                    const int layer = side % 2 == 0 ? 0 : s.cells[a] - 1;
+                    if (layer < box.min()[a] || layer > box.max()[a]) continue;
+                    const int dir = side % 2 == 0 ? -1 : 1;
+                    for (auto it = leaf->cbeginValueOn(); it; ++it) {
+                        const Coord c = it.getCoord();
+                        if (c[a] != layer || !fb.isLiquid(c)) continue;
+                        Coord nb = c;
+                        nb[a] += dir;
+                        if (!fb.isOpenOutside(nb)) continue;
+                        // The face between c and nb is stored in the voxel on its + side.
+                        const Coord faceVoxel = dir < 0 ? c : nb;
+                        sum += dir * double(s.velocity->tree().getValue(faceVoxel)[a]) * area;
+                    }
+                }
+            }
+            return sum;
+        },
+        std::plus<double>());
+}
+
+} // namespace spindrift

@@ -1,0 +1,30 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file VolumeControl.h
+/// @brief The divergence that returns the liquid's lost volume (Kim et al. 2007), see
+/// VolumeControlSpec in Scene.h.
+///
+/// The level set loses volume wherever the liquid gets thinner than the grid can hold: a
+/// splashing sheet or drop below a cell shrinks under advection and reinitialisation, and the
+/// particle level set can only restore errors larger than its markers' radii (0.1-0.5 dx). The
+/// controller measures the error once per substep and the projection spreads the correction
+/// over every liquid cell, so the interface moves out by a fraction of a cell per second
+/// everywhere instead of being offset anywhere in particular.
+#pragma once
+
+#include <spindrift/SimState.h>
+
+namespace spindrift {
+
+/// The divergence (1/s) to ask of every liquid cell this substep: a PI controller on the
+/// relative volume error x, c = -(x/tau + I/(16 tau^2))/(1 + x) with I the integral of x (the
+/// pair of gains damps at twice the critical ratio, so no oscillation), clamped to
+/// +-0.2/tau so a sudden large error is returned over several tau instead of in one substep.
+/// Advances state.volumeErrorIntegral by x dt unless clamped (no wind-up).
+double volumeControlDivergence(SimState& state, const VolumeControlSpec& spec, double dt);
+
+/// Volume per second (m^3/s) that the velocity @a state.velocity carries out of the liquid
+/// cells through open domain sides (negative: inflow). The advection calls it with the u^n it
+/// moves the surface by: liquid that leaves the domain is no loss for volume control to return.
+double openSideOutflow(const SimState& state, const Scene& scene);
+
+} // namespace spindrift
