@@ -315,7 +315,7 @@ VerifyResult verifyCase(const std::string& name, int resolution, bool pls, const
 
 TEST(Verify, DeformedSphereReturnsWithAFifthOfTheLevelSetsErrors)
 {
-    // Measured at 50^3: LS +28.7 % volume, 107 % shape; PLS -2.1 %, 6.0 %.
+    // Measured at 50^3: LS +29.0 % volume, 107 % shape; PLS -1.9 %, 5.9 %.
     TempDir dir("verify_deformation");
     const VerifyResult ls = verifyCase("deformation", 50, false, dir);
     const VerifyResult pls = verifyCase("deformation", 50, true, dir);
@@ -337,8 +337,8 @@ TEST(Verify, DeformedSphereReturnsWithAFifthOfTheLevelSetsErrors)
 
 TEST(Verify, ZalesakSphereKeepsMoreOfItsVolumeAndSlotWithParticles)
 {
-    // Measured at 50^3 (the slot is 2.5 cells wide): LS -19.1 % volume, 37.5 % shape;
-    // PLS -7.0 %, 11.4 %. Our plain level set (monotone quadratic semi-Lagrangian) is already
+    // Measured at 50^3 (the slot is 2.5 cells wide): LS -18.9 % volume, 37.5 % shape;
+    // PLS -6.7 %, 11.1 %. Our plain level set (monotone quadratic semi-Lagrangian) is already
     // strong on a rigid rotation, so the PLS gain here is ~3x, not the 5x of the deformation.
     TempDir dir("verify_zalesak");
     const VerifyResult ls = verifyCase("zalesak", 50, false, dir);
