@@ -49,8 +49,8 @@ class AdvectStage final : public Stage {
 public:
     explicit AdvectStage(const Scene& scene)
         : mMacCormack(scene.solver.velocityAdvection == SolverSpec::Advection::MacCormack),
-          mBand(scene.solver.maccormackBand), mExtrapolation(extrapolationCells(scene)),
-          mReinitialize(!scene.pls.enabled)
+          mReinitialize(!scene.pls.enabled), mBand(scene.solver.maccormackBand),
+          mExtrapolation(extrapolationCells(scene))
     {
         for (int i = 0; i < 6; ++i) mWalls[i] = scene.domain.boundary[i] == BoundaryType::Wall;
     }
