@@ -69,7 +69,8 @@ double liquidVolume(const SimState& s)
         inside->topologyDifference(*solid);
     }
     const double dx = s.voxelSize();
-    // Band voxels in the domain count by their sub-sampled fraction; interior (inactive) liquid cells count fully.
+    // Band voxels in the domain count by their sub-sampled fraction; interior (inactive) liquid
+    // cells count fully.
     tree::LeafManager<const FloatTree> band(phiTree);
     const double bandCells = tbb::parallel_reduce(
         band.leafRange(), 0.0,

@@ -42,6 +42,7 @@ double openSideOutflow(const SimState& s, const Scene& scene)
         leaves.leafRange(), 0.0,
         [&](const tree::LeafManager<const Vec3fTree>::LeafRange& range, double sum) {
             FluidBoundary fb(s, scene);
+            tree::ValueAccessor<const Vec3fTree> vel(s.velocity->tree());
             for (auto leaf = range.begin(); leaf; ++leaf) {
                 const CoordBBox box = leaf->getNodeBoundingBox();
                 for (int side : open) {
@@ -56,8 +57,8 @@ double openSideOutflow(const SimState& s, const Scene& scene)
                         nb[a] += dir;
                         if (!fb.isOpenOutside(nb)) continue;
                         // The face between c and nb is stored in the voxel on its + side.
-                        const Coord faceVoxel = dir < 0 ? c : nb;
-                        sum += dir * double(s.velocity->tree().getValue(faceVoxel)[a]) * area;
+                        const Vec3f u = dir < 0 ? *it : vel.getValue(nb);
+                        sum += dir * double(u[a]) * area;
                     }
                 }
             }
