@@ -16,10 +16,22 @@
 
 namespace spindrift {
 
+/// A cell is liquid in the pressure solve only when its centre lies deeper than this many cells
+/// inside the surface; a centre on the interface (phi = 0 up to round-off) is the interface,
+/// p = 0 there. As a liquid cell it would need a ghost-fluid theta (phi_c / (phi_c - phi_air))
+/// below any usable clamp, and a clamped theta puts p = 0 too far out: the cell's pressure comes
+/// out clamp * rho g dx, and its neighbours on the surface row, a hair above the interface and
+/// so air, then see it through theta ~ phi_c / (phi_c - phi_nb) and drive a flow of
+/// clamp * g dt * phi_nb / phi_c between them, without bound as phi_c -> 0 (still water at a level
+/// on cell centres reached 0.1 m/s). With the threshold no pair needs the clamp, and a cell whose
+/// sign flips with round-off changes the solution by at most kMinTheta * g dt.
+constexpr double kMinTheta = 1e-6;
+
 class FluidBoundary {
 public:
     FluidBoundary(const SimState& s, const Scene& scene)
-        : mState(s), mPhi(s.surface->tree()), mDx(float(s.voxelSize()))
+        : mState(s), mPhi(s.surface->tree()), mDx(float(s.voxelSize())),
+          mLiquidBelow(float(-kMinTheta * s.voxelSize()))
     {
         for (int i = 0; i < 6; ++i) mWall[i] = scene.domain.boundary[i] == BoundaryType::Wall;
         if (s.collider) mSolid = std::make_unique<Acc>(s.collider->tree());
@@ -51,7 +63,7 @@ public:
     }
     bool isLiquid(const openvdb::Coord& ijk)
     {
-        return mState.inDomain(ijk) && mPhi.getValue(ijk) < 0 &&
+        return mState.inDomain(ijk) && mPhi.getValue(ijk) < mLiquidBelow &&
                !(mSolid && mSolid->getValue(ijk) < 0);
     }
     /// The face on the negative @a axis side of cell @a ijk (between ijk - e_axis and ijk).
@@ -79,6 +91,7 @@ private:
     std::unique_ptr<Acc> mSolid;
     bool mWall[6];
     float mDx;
+    float mLiquidBelow;  ///< phi below which a cell is liquid (-kMinTheta dx)
 };
 
 } // namespace spindrift

@@ -27,9 +27,9 @@ Vec3fGrid::Ptr makeVelocityGrid(const math::Transform& xform)
     return v;
 }
 
-BoolTree::Ptr liquidCells(const FloatGrid& surface, const Coord& cells)
+BoolTree::Ptr liquidCells(const FloatGrid& surface, const Coord& cells, float iso)
 {
-    BoolTree::Ptr mask = tools::sdfInteriorMask(surface.tree(), 0.0f);
+    BoolTree::Ptr mask = tools::sdfInteriorMask(surface.tree(), iso);
     mask->clip(CoordBBox(Coord(0), cells - Coord(1)));  // liquid exists only in the domain
     mask->voxelizeActiveTiles();
     return mask;

@@ -15,8 +15,9 @@ constexpr float kLevelSetHalfWidth = 4.0f;
 /// An empty MAC velocity grid (GRID_STAGGERED, contravariant) in @a xform.
 openvdb::Vec3fGrid::Ptr makeVelocityGrid(const openvdb::math::Transform& xform);
 
-/// Domain cells whose centre is inside the liquid (phi < 0), interior tiles voxelized.
-openvdb::BoolTree::Ptr liquidCells(const openvdb::FloatGrid& surface, const openvdb::Coord& cells);
+/// Domain cells whose centre is inside the liquid (phi < @a iso), interior tiles voxelized.
+openvdb::BoolTree::Ptr liquidCells(const openvdb::FloatGrid& surface, const openvdb::Coord& cells,
+                                   float iso = 0.0f);
 
 /// Make the velocity grid's active voxels the liquid cells dilated by @a bandCells, clipped to
 /// the domain plus its + faces. New voxels start at zero; voxels that leave are dropped.

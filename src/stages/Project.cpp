@@ -6,8 +6,9 @@
 /// (so the diagonal is O(1), as IC(0) needs) each liquid cell c satisfies
 ///     sum_f (q_c - q_nb) / theta_f = -sum_f u_f . n_f
 /// over its non-solid faces f. Liquid neighbours give -1 off-diagonals; air neighbours are
-/// ghost-fluid Dirichlet (q = 0 on the interface at theta = phi_c / (phi_c - phi_nb), clamped to
-/// 1e-3; Gibou et al. 2002, Enright et al. 2003); open domain sides are q = 0 one cell out
+/// ghost-fluid Dirichlet (q = 0 on the interface at theta = phi_c / (phi_c - phi_nb); Gibou et
+/// al. 2002, Enright et al. 2003; a cell is liquid only deeper than kMinTheta cells, so theta is
+/// never clamped in a usual band, see Boundary.h); open domain sides are q = 0 one cell out
 /// (theta = 1); walls and colliders are Neumann with the solid's velocity (zero here). The matrix
 /// is a math::pcg::SparseStencilMatrix built with per-face coefficients, so the variable-density
 /// SPH solve (Losasso et al. 2008, section IV) can reuse this assembly.
@@ -39,18 +40,16 @@ using IndexTree = Int32Tree;
 
 namespace {
 
-constexpr double kMinTheta = 1e-3;
-
 double ghostTheta(float phiLiquid, float phiAir)
 {
     const double theta = double(phiLiquid) / (double(phiLiquid) - double(phiAir));
     return std::clamp(theta, kMinTheta, 1.0);
 }
 
-/// Liquid cells that are neither solid nor outside the domain.
+/// Liquid cells (FluidBoundary::isLiquid) that are neither solid nor outside the domain.
 BoolTree::Ptr liquidUnknowns(const SimState& s, const Scene& scene)
 {
-    BoolTree::Ptr mask = liquidCells(*s.surface, s.cells);
+    BoolTree::Ptr mask = liquidCells(*s.surface, s.cells, float(-kMinTheta * s.voxelSize()));
     if (s.collider) {
         tree::LeafManager<BoolTree> leaves(*mask);
         leaves.foreach([&](BoolTree::LeafNodeType& leaf, size_t) {
