@@ -4,6 +4,7 @@
 #include <spindrift/Simulation.h>
 #include <spindrift/Version.h>
 
+#include "ClosedSurface.h"
 #include "Fields.h"
 #include "PointsIO.h"
 
@@ -108,23 +109,6 @@ Vec3fGrid::Ptr cellCentredVelocity(const SimState& s)
     return out;
 }
 
-/// The liquid surface for renderers: the solver's phi continues into colliders (so their faces
-/// are no liquid surface), which a renderer must not see: subtract the collider.
-FloatGrid::Ptr renderSurface(const SimState& s)
-{
-    FloatGrid::Ptr g = s.surface->deepCopy();
-    g->setName("surface");
-    g->setGridClass(GRID_LEVEL_SET);
-    if (!s.collider) return g;
-    tree::LeafManager<FloatTree> leaves(g->tree());
-    leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
-        tree::ValueAccessor<const FloatTree> solid(s.collider->tree());
-        for (auto it = leaf.beginValueOn(); it; ++it)
-            it.setValue(std::max(*it, -solid.getValue(it.getCoord())));
-    });
-    return g;
-}
-
 } // namespace
 
 void writeFrame(const Scene& scene, const SimState& state, const std::string& dir)
@@ -132,7 +116,7 @@ void writeFrame(const Scene& scene, const SimState& state, const std::string& di
     GridPtrVec grids;
     for (const std::string& channel : scene.output.channels) {
         if (channel == "surface") {
-            grids.push_back(renderSurface(state));
+            grids.push_back(closedSurface(state));
         } else if (channel == "vel") {
             grids.push_back(cellCentredVelocity(state));
         } else if (channel == "vel_mac") {
