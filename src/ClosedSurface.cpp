@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "ClosedSurface.h"
+#include "SparseClip.h"
 
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>
@@ -120,7 +121,7 @@ FloatGrid::Ptr closedSurface(const SimState& s)
     //    tile from the band: +background outside the liquid, -background inside. Leaves without
     //    an active voxel go first: the flood fill leaves them alone, and the solver's ghost
     //    region keeps stale inside values in such leaves where water once touched a wall.
-    phi.clip(CoordBBox(Coord(-width), s.cells + Coord(width - 1)));
+    clipSparse(phi, CoordBBox(Coord(-width), s.cells + Coord(width - 1)));
     tools::pruneInactive(phi);
     tools::signedFloodFill(phi);
     return g;

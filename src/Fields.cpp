@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "Fields.h"
+#include "SparseClip.h"
 
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>
@@ -30,7 +31,7 @@ Vec3fGrid::Ptr makeVelocityGrid(const math::Transform& xform)
 BoolTree::Ptr liquidCells(const FloatGrid& surface, const Coord& cells, float iso)
 {
     BoolTree::Ptr mask = tools::sdfInteriorMask(surface.tree(), iso);
-    mask->clip(CoordBBox(Coord(0), cells - Coord(1)));  // liquid exists only in the domain
+    clipSparse(*mask, CoordBBox(Coord(0), cells - Coord(1)));  // liquid exists only in the domain
     mask->voxelizeActiveTiles();
     return mask;
 }
@@ -42,7 +43,7 @@ void fitVelocityTopology(SimState& state, int bandCells)
                                                  tools::IGNORE_TILES);
     // Clip to the domain cells plus one layer on the + sides (they hold the + boundary faces).
     const CoordBBox keep(Coord(0), state.cells);
-    region->clip(keep);
+    clipSparse(*region, keep);
     region->voxelizeActiveTiles();
 
     Vec3fTree& vel = state.velocity->tree();

@@ -4,6 +4,8 @@
 /// velocity, walls, colliders) and `spindrift verify` (analytic velocity fields).
 #pragma once
 
+#include "SparseClip.h"
+
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetTracker.h>
@@ -36,17 +38,40 @@ float sampleLevelSet(AccessorT& acc, const openvdb::Vec3d& ijk)
     return std::clamp(float(tools::QuadraticSampler::sample(acc, ijk)), lo, hi);
 }
 
+/// Make every inside (negative) tile wholly outside @a domain an outside one. The flood fill
+/// cannot tell there: beyond walls the band's ghost cells copy the domain's values out to the
+/// edge of the kept region without crossing zero, so it calls the whole space behind a wall
+/// that liquid touches inside, and every later clip against the kept region voxelized those
+/// tiles across the wall's full area (1.3 GB for a 40 x 30 x 10 m domain at 1 cm). Ghost values
+/// the solver reads are band voxels; these tiles are only ever read as signs.
+inline void outsideBeyond(openvdb::FloatTree& tree, const openvdb::CoordBBox& domain)
+{
+    using namespace openvdb;
+    const float background = tree.background();
+    auto it = tree.beginValueOff();
+    it.setMaxDepth(FloatTree::ValueOffIter::LEAF_DEPTH - 1);
+    for (; it; ++it) {
+        if (!(*it < 0) || !it.isTileValue()) continue;
+        CoordBBox box;
+        it.getBoundingBox(box);
+        if (!domain.hasOverlap(box)) it.setValue(background);
+    }
+}
+
 /// Reinitialise phi to |grad phi| = 1 on its band (LevelSetTracker's PDE), trim the band back to
-/// its half width and flood the signs of the tiles inside. Normalising comes first: a full
+/// its half width and flood the signs of the tiles inside (and, given the simulation @a domain,
+/// call the tiles beyond it outside; see outsideBeyond). Normalising comes first: a full
 /// tank's only crossing is the one clipping makes at the edge of the kept region, and
 /// normalisation is what turns it into band values. (FastSweeping's sdfToSdf was measured as
 /// the alternative: it lost the whole Zalesak sphere at 50^3 and ran 20x slower.)
-inline void reinitializeLevelSet(openvdb::FloatGrid& surface)
+inline void reinitializeLevelSet(openvdb::FloatGrid& surface,
+                                 const openvdb::CoordBBox* domain = nullptr)
 {
     openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(surface);
     tracker.normalize();
     tracker.prune();
     openvdb::tools::signedFloodFill(surface.tree());
+    if (domain) outsideBeyond(surface.tree(), *domain);
 }
 
 /// Grow the band by @a dilation cells (the step's displacement), give every band voxel the value
@@ -56,7 +81,8 @@ inline void reinitializeLevelSet(openvdb::FloatGrid& surface)
 /// advected phi before reinitialisation moves it, and it reinitialises itself.
 template<typename ValueFactory>
 void resampleLevelSet(openvdb::FloatGrid& surface, int dilation, const openvdb::CoordBBox& keep,
-                      const ValueFactory& makeValue, bool normalize = true)
+                      const ValueFactory& makeValue, bool normalize = true,
+                      const openvdb::CoordBBox* domain = nullptr)
 {
     using namespace openvdb;
     const float background = surface.tree().background();
@@ -68,9 +94,9 @@ void resampleLevelSet(openvdb::FloatGrid& surface, int dilation, const openvdb::
         for (auto it = leaf.beginValueOn(); it; ++it)
             it.setValue(std::clamp(value(it.getCoord()), -background, background));
     });
-    phi->clip(keep);
+    clipSparse(*phi, keep);
     surface.setTree(phi);
-    if (normalize) reinitializeLevelSet(surface);
+    if (normalize) reinitializeLevelSet(surface, domain);
 }
 
 } // namespace spindrift

@@ -177,7 +177,7 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     return escaped;
 }
 
-void reinitialize(FloatGrid& phi) { reinitializeLevelSet(phi); }
+void reinitialize(FloatGrid& phi, const CoordBBox* domain) { reinitializeLevelSet(phi, domain); }
 
 void adjustRadii(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s)
 {

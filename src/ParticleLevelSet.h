@@ -46,7 +46,7 @@ size_t correctWithEscapedMarkers(openvdb::FloatGrid& phi, const ParticleSet& par
                                  const openvdb::FloatGrid* solid = nullptr);
 
 /// Reinitialise phi to |grad phi| = 1 on its band, trim it and flood the interior signs.
-void reinitialize(openvdb::FloatGrid& phi);
+void reinitialize(openvdb::FloatGrid& phi, const openvdb::CoordBBox* domain = nullptr);
 
 /// r = clamp(s phi(x), rmin, rmax) for every marker.
 void adjustRadii(const openvdb::FloatGrid& phi, ParticleSet& particles, const PlsSettings& s);

@@ -3,6 +3,8 @@
 
 #include <spindrift/Assets.h>
 
+#include "SparseClip.h"
+
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -143,8 +145,8 @@ FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes, const math::T
         FloatTree& tree = result->tree();
         tree.topologyUnion(faces->tree());
         const int pad = int(std::ceil(halfWidth));
-        tree.clip(CoordBBox(xform.worldToIndexCellCentered(box.min()) - Coord(pad),
-                            xform.worldToIndexCellCentered(box.max()) + Coord(pad)));
+        clipSparse(tree, CoordBBox(xform.worldToIndexCellCentered(box.min()) - Coord(pad),
+                                   xform.worldToIndexCellCentered(box.max()) + Coord(pad)));
         tree.voxelizeActiveTiles();  // the union may leave active tiles; they need max() too
         const float background = tree.background();
         tree::LeafManager<FloatTree> leaves(tree);

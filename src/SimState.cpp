@@ -4,6 +4,7 @@
 #include <spindrift/Shapes.h>
 
 #include "Fields.h"
+#include "LevelSetAdvect.h"
 #include "ParticleLevelSet.h"
 
 #include <openvdb/tools/Interpolation.h>
@@ -54,6 +55,7 @@ SimState makeInitialState(const Scene& scene)
         }
     }
     s.surface = unionOfShapes(liquid, *s.xform, kLevelSetHalfWidth, &clip);
+    outsideBeyond(s.surface->tree(), CoordBBox(Coord(0), s.cells - Coord(1)));
     s.surface->setName("surface");
     if (!scene.colliders.empty()) {
         s.collider = unionOfShapes(scene.colliders, *s.xform, kLevelSetHalfWidth);

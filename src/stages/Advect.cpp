@@ -138,6 +138,7 @@ private:
         for (bool w : mWalls) anyOpen = anyOpen || !w;
         const int margin = int(std::ceil(kLevelSetHalfWidth)) + 1;
         const CoordBBox keep(Coord(-margin), s.cells + Coord(margin - 1));
+        const CoordBBox domain(Coord(0), s.cells - Coord(1));
         resampleLevelSet(*s.surface, int(std::ceil(maxShift)) + 1, keep, [&] {
             return [&, in = tree::ValueAccessor<const FloatTree>(phi0),
                     vel = tree::ValueAccessor<const Vec3fTree>(u),
@@ -165,7 +166,7 @@ private:
                 if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
                 return v;
             };
-        }, mReinitialize);
+        }, mReinitialize, &domain);
     }
 
     /// phi0 sampled one cell beyond the collider surface from cell @a c along the collider normal.

@@ -50,7 +50,8 @@ public:
         ParticleSet& p = s.particles;
         const FloatGrid* solid = s.collider.get();
         correctWithEscapedMarkers(phi, p, solid);
-        reinitialize(phi);
+        const CoordBBox cells(Coord(0), s.cells - Coord(1));
+        reinitialize(phi, &cells);
         correctWithEscapedMarkers(phi, p, solid);
         adjustRadii(phi, p, mSettings);
         deleteAtLocalMaxima(phi, p);
