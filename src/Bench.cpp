@@ -3,11 +3,20 @@
 
 #include <spindrift/Simulation.h>
 
+#include <nlohmann/json.hpp>
 #include <openvdb/tools/PointIndexGrid.h>
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 
@@ -137,6 +146,73 @@ DamResult runDam(int cells, double scale, int frames, bool pls = true)
     return r;
 }
 
+/// The issue-9 column: 0.1 x 0.2 x 0.1 m of water at 1 cm in a corner, particle level set on,
+/// open top, in a box of @a size metres.
+std::string cornerColumn(const char* size, int frames)
+{
+    char text[800];
+    std::snprintf(text, sizeof(text), R"({ "name": "column",
+        "domain": { "min": [0,0,0], "max": [%s], "voxel_size": 0.01 },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.1,0.2,0.1] } ] },
+        "output": { "channels": ["surface", "vel"] } })",
+                  size, frames);
+    return text;
+}
+
+struct ChildRun {
+    bool ok = false;
+    double secondsPerFrame = 0, peakMB = 0;
+    int substeps = 0;
+    uint64_t voxels = 0;  ///< level set and velocity active voxels, last frame
+};
+
+/// `spindrift run` on @a scene in a child process of this executable, so the peak memory in its
+/// report is its own (this process's peak already holds the larger cases above). Frames
+/// written and all.
+ChildRun runInChild(const std::string& scene)
+{
+    namespace fs = std::filesystem;
+    ChildRun r;
+    std::string tmpl = (fs::temp_directory_path() / "spindrift_bench_XXXXXX").string();
+    if (!mkdtemp(tmpl.data())) return r;
+    const fs::path dir(tmpl);
+    std::ofstream(dir / "scene.json") << scene;
+    std::vector<std::string> args{"/proc/self/exe", "run", (dir / "scene.json").string(), "--out",
+                                  (dir / "out").string()};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+    pid_t pid = -1;
+    int status = 1;
+    if (posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), environ) == 0)
+        waitpid(pid, &status, 0);
+    posix_spawn_file_actions_destroy(&fa);
+    std::ifstream in(dir / "out" / "report.json");
+    if (status == 0 && in) {
+        const nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
+        if (!report.is_discarded() && !report["frames"].empty()) {
+            double wall = 0;
+            for (const auto& f : report["frames"]) {
+                wall += f["wall_seconds"].get<double>();
+                r.substeps += f["substeps"].get<int>();
+                r.peakMB = std::max(r.peakMB, f["peak_memory_mb"].get<double>());
+            }
+            const auto& last = report["frames"].back();
+            r.voxels = last["liquid_voxels"].get<uint64_t>() + last["velocity_voxels"].get<uint64_t>();
+            r.secondsPerFrame = wall / double(report["frames"].size());
+            r.ok = true;
+        }
+    }
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    return r;
+}
+
 } // namespace
 
 int runBenchmarks(const BenchOptions& options, std::FILE* out)
@@ -187,6 +263,34 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
                  (unsigned long long)wide.liquidVoxels);
     std::fprintf(out, "| ratio | %.2f | %.2f | |\n\n", wide.secondsPerFrame / tight.secondsPerFrame,
                  wide.stateMB / tight.stateMB);
+
+    // The same column in a tight tank and in a huge, empty domain (1.2e10 cells in its box):
+    // each run in a fresh process, its peak memory its own. Until frame 5 the water is the same
+    // in both; after it the tight tank's walls stop the spreading sheet, the huge domain's do
+    // not, so the huge run carries more liquid voxels: compare per voxel too.
+    const int columnFrames = options.quick ? 5 : 12;
+    std::fprintf(out, "## Sparse scaling: a 0.1 x 0.2 x 0.1 m column at 1 cm, particle level set, "
+                      "%d frames, in a 0.6 x 0.6 x 0.3 m tank and a 40 x 30 x 10 m domain\n\n",
+                 columnFrames);
+    std::fprintf(out, "| domain | s/frame | peak MB | substeps | active voxels | "
+                      "us / voxel / substep |\n|---|---|---|---|---|---|\n");
+    const ChildRun small = runInChild(cornerColumn("0.6,0.6,0.3", columnFrames));
+    const ChildRun huge = runInChild(cornerColumn("40,30,10", columnFrames));
+    auto perVoxel = [&](const ChildRun& r) {
+        return 1e6 * r.secondsPerFrame * columnFrames / std::max(1, r.substeps) /
+               double(std::max<uint64_t>(1, r.voxels));
+    };
+    for (const auto& [name, r] : {std::pair<const char*, const ChildRun&>{"0.6 x 0.6 x 0.3 m", small},
+                                  {"40 x 30 x 10 m", huge}}) {
+        if (!r.ok) { std::fprintf(out, "| %s | failed | | | | |\n", name); continue; }
+        std::fprintf(out, "| %s | %.3f | %.0f | %d | %llu | %.2f |\n", name, r.secondsPerFrame,
+                     r.peakMB, r.substeps, (unsigned long long)r.voxels, perVoxel(r));
+    }
+    if (small.ok && huge.ok)
+        std::fprintf(out, "| ratio | %.2f | %.2f | | %.2f | %.2f |\n\n",
+                     huge.secondsPerFrame / small.secondsPerFrame, huge.peakMB / small.peakMB,
+                     double(huge.voxels) / double(small.voxels), perVoxel(huge) / perVoxel(small));
+    std::fflush(out);
 
     std::fprintf(out, "## Pressure CG to 1e-6 relative residual (|r|inf/|b|inf), liquid cube, "
                       "open top\n\n");
