@@ -131,8 +131,8 @@ TEST(ClosedSurface, DamBreakFramesAreClosedInsideTheDomainAndHoldTheReportedVolu
         // The report measures the solver's phi, whose ghost cells run on through the walls.
         // A level set that stops at a wall rounds the liquid's edges along walls and its contact
         // lines by trilinear interpolation: measured -0.26 % (frame 1) to -1.05 % (frame 21)
-        // here, as an exact box's signed distance at 2 cm reads -0.29 %. Leaking past the walls,
-        // as before, read +150 %.
+        // here, as an exact box's signed distance at 2 cm reads -0.29 %. Before the clip the
+        // grid's inside ran on through the walls to the end of the tree (millions of m^3).
         const double reported = report["frames"][f - 1]["liquid_volume"].get<double>();
         EXPECT_NEAR(gridVolume(*g), reported, 0.015 * reported);
         // Dual contouring cuts corners and edges further (-0.7 % to -2.0 % here): a looser bound,

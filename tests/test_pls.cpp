@@ -150,6 +150,9 @@ TEST(ParticleLevelSet, MarkersOnTheirOwnSideCorrectNothing)
     p.add(indexPoint(3.5, 10.8, 3.5), Vec3f(0.0f), float(0.3 * kDx), ParticleKind::Positive);
     // Slightly on the wrong side but by less than the radius: not escaped either.
     p.add(indexPoint(6.5, 10.1, 6.5), Vec3f(0.0f), float(0.3 * kDx), ParticleKind::Negative);
+    // Exactly on the interface (phi = 0 at a row of cell centres): on neither side, no escape.
+    p.add(indexPoint(8.0, 10.0, 8.0), Vec3f(0.0f), float(0.3 * kDx), ParticleKind::Negative);
+    p.add(indexPoint(9.0, 10.0, 9.0), Vec3f(0.0f), float(0.3 * kDx), ParticleKind::Positive);
     EXPECT_EQ(correctWithEscapedMarkers(*phi, p), 0u);
     auto a = phi->getConstAccessor();
     for (auto it = before->cbeginValueOn(); it; ++it) ASSERT_EQ(a.getValue(it.getCoord()), *it);
