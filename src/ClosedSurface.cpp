@@ -2,6 +2,8 @@
 #include "ClosedSurface.h"
 #include "SparseClip.h"
 
+#include <spindrift/Shapes.h>
+
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
@@ -18,19 +20,6 @@ namespace spindrift {
 using namespace openvdb;
 
 namespace {
-
-/// Signed distance (index units, negative inside) from cell centre @a ijk to the domain box,
-/// whose sides lie half a cell beyond the first and last cell centres.
-double domainDistance(const Coord& ijk, const Coord& cells)
-{
-    double outside = 0, inside = -std::numeric_limits<double>::max();
-    for (int a = 0; a < 3; ++a) {
-        const double d = std::max(-0.5 - ijk[a], ijk[a] - (cells[a] - 0.5));
-        if (d > 0) outside += d * d;
-        inside = std::max(inside, d);
-    }
-    return outside > 0 ? std::sqrt(outside) : inside;
-}
 
 /// Voxels of @a inside (tiles included) within @a width cells inside the domain's sides: where
 /// the liquid touches a side and the clipped level set needs a band that the solver's lacks.
@@ -82,6 +71,8 @@ FloatGrid::Ptr closedSurface(const SimState& s)
     const double dx = s.voxelSize();
     const int width = int(std::ceil(background / dx)) + 1;  // band cells either side of a side
 
+    // The domain box in index space: its sides lie half a cell beyond the first and last centres.
+    const BBoxd domain(Vec3d(-0.5), s.cells.asVec3d() - Vec3d(0.5));
     FloatGrid::Ptr g = s.surface->deepCopy();
     g->setName("surface");
     g->setGridClass(GRID_LEVEL_SET);
@@ -108,7 +99,7 @@ FloatGrid::Ptr closedSurface(const SimState& s)
         if (s.collider) solid.emplace(s.collider->tree());
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const Coord ijk = it.getCoord();
-            float v = std::max(*it, float(domainDistance(ijk, s.cells) * dx));
+            float v = std::max(*it, float(boxSignedDistance(ijk.asVec3d(), domain) * dx));
             if (solid) v = std::max(v, -solid->getValue(ijk));
             // Only the band stays active: an active -background leaf deep in the water would
             // be written as an active tile, which level-set tools take for surface.
