@@ -3,6 +3,8 @@
 
 #include <spindrift/Simulation.h>
 
+#include "BenchScenes.h"
+
 #include <nlohmann/json.hpp>
 #include <openvdb/tools/PointIndexGrid.h>
 
@@ -21,6 +23,18 @@
 #include <string>
 
 namespace spindrift {
+
+std::string cornerColumnScene(const char* size, int frames)
+{
+    char text[800];
+    std::snprintf(text, sizeof(text), R"({ "name": "column",
+        "domain": { "min": [0,0,0], "max": [%s], "voxel_size": 0.01 },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.1,0.2,0.1] } ] },
+        "output": { "channels": ["surface", "vel"] } })",
+                  size, frames);
+    return text;
+}
 
 namespace {
 
@@ -146,20 +160,6 @@ DamResult runDam(int cells, double scale, int frames, bool pls = true)
     return r;
 }
 
-/// The issue-9 column: 0.1 x 0.2 x 0.1 m of water at 1 cm in a corner, particle level set on,
-/// open top, in a box of @a size metres.
-std::string cornerColumn(const char* size, int frames)
-{
-    char text[800];
-    std::snprintf(text, sizeof(text), R"({ "name": "column",
-        "domain": { "min": [0,0,0], "max": [%s], "voxel_size": 0.01 },
-        "time": { "fps": 24, "frames": %d },
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.1,0.2,0.1] } ] },
-        "output": { "channels": ["surface", "vel"] } })",
-                  size, frames);
-    return text;
-}
-
 struct ChildRun {
     bool ok = false;
     double secondsPerFrame = 0, peakMB = 0;
@@ -274,8 +274,8 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
                  columnFrames);
     std::fprintf(out, "| domain | s/frame | peak MB | substeps | active voxels | "
                       "us / voxel / substep |\n|---|---|---|---|---|---|\n");
-    const ChildRun small = runInChild(cornerColumn("0.6,0.6,0.3", columnFrames));
-    const ChildRun huge = runInChild(cornerColumn("40,30,10", columnFrames));
+    const ChildRun small = runInChild(cornerColumnScene("0.6,0.6,0.3", columnFrames));
+    const ChildRun huge = runInChild(cornerColumnScene("40,30,10", columnFrames));
     auto perVoxel = [&](const ChildRun& r) {
         return 1e6 * r.secondsPerFrame * columnFrames / std::max(1, r.substeps) /
                double(std::max<uint64_t>(1, r.voxels));

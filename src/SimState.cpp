@@ -55,7 +55,7 @@ SimState makeInitialState(const Scene& scene)
         }
     }
     s.surface = unionOfShapes(liquid, *s.xform, kLevelSetHalfWidth, &clip);
-    outsideBeyond(s.surface->tree(), CoordBBox(Coord(0), s.cells - Coord(1)));
+    outsideBeyond(s.surface->tree(), s.cellBox());
     s.surface->setName("surface");
     if (!scene.colliders.empty()) {
         s.collider = unionOfShapes(scene.colliders, *s.xform, kLevelSetHalfWidth);
@@ -82,7 +82,7 @@ SimState makeInitialState(const Scene& scene)
         }
     }
     if (scene.pls.enabled) {
-        seedMarkers(*s.surface, CoordBBox(Coord(0), s.cells - Coord(1)), s.particles,
+        seedMarkers(*s.surface, s.cellBox(), s.particles,
                     PlsSettings::fromScene(scene), /*seed=*/0, s.collider.get());
         s.particles.sortByLeaf(*s.xform);
     }

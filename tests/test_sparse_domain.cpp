@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 /// Cost follows the liquid: the same water in a huge, empty domain allocates what it does in a
 /// tight tank (voxels, tiles, nodes and the process's peak memory).
+#include "BenchScenes.h"
 #include "TestUtil.h"
 
 #include <spindrift/Simulation.h>
@@ -15,19 +16,6 @@ using namespace spindrift;
 using namespace spindrift::test;
 
 namespace {
-
-/// A 0.1 x 0.2 x 0.1 m column at 1 cm in the corner of a box of @a size metres, open top.
-std::string column(const char* size, int frames)
-{
-    char text[800];
-    std::snprintf(text, sizeof text, R"({ "name": "column",
-        "domain": { "min": [0,0,0], "max": [%s], "voxel_size": 0.01 },
-        "time": { "fps": 24, "frames": %d },
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.1,0.2,0.1] } ] },
-        "output": { "channels": ["surface", "vel"] } })",
-                  size, frames);
-    return text;
-}
 
 struct Footprint {
     uint64_t activeVoxels = 0, nodes = 0, tiles = 0;  ///< tiles: all but inactive background
@@ -59,7 +47,7 @@ Footprint footprint(const SimState& s)
 /// Inside (negative) tiles of the level set that lie wholly beyond the domain's cells.
 int insideTilesBeyondDomain(const SimState& s)
 {
-    const openvdb::CoordBBox domain(openvdb::Coord(0), s.cells - openvdb::Coord(1));
+    const openvdb::CoordBBox domain = s.cellBox();
     int n = 0;
     auto it = s.surface->tree().cbeginValueOff();
     it.setMaxDepth(openvdb::FloatTree::ValueOffCIter::LEAF_DEPTH - 1);
@@ -77,8 +65,8 @@ TEST(SparseDomain, HugeEmptyDomainHoldsNoMoreVoxelsTilesOrNodesThanATightTank)
 {
     // 1.2e10 cells in the huge box. For the first frames the water is the same in both (it
     // reaches no far wall), so their grids must match but for a bounded margin.
-    Simulation tight(parseScene(column("0.6,0.6,0.3", 3), "/"));
-    Simulation huge(parseScene(column("40,30,10", 3), "/"));
+    Simulation tight(parseScene(cornerColumnScene("0.6,0.6,0.3", 3), "/"));
+    Simulation huge(parseScene(cornerColumnScene("40,30,10", 3), "/"));
     for (int f = 0; f < 3; ++f) {
         tight.advanceFrame();
         huge.advanceFrame();
@@ -101,7 +89,7 @@ TEST(SparseDomain, HugeEmptyDomainPeaksAtTheTightTanksMemory)
     // against the domain box once took 1.3 GB here, against 60 MB). Each run in its own process.
     TempDir dir("sparse");
     auto peak = [&](const char* name, const char* size) {
-        const std::string scene = dir.write(std::string(name) + ".json", column(size, 2));
+        const std::string scene = dir.write(std::string(name) + ".json", cornerColumnScene(size, 2));
         std::string out;
         EXPECT_EQ(runCli({"run", scene, "--out", (dir.path / name).string()}, out, dir.path), 0)
             << out;

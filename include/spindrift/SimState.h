@@ -32,6 +32,8 @@ struct SimState {
     int frame = 0;                        ///< number of completed frames
 
     double voxelSize() const { return xform->voxelSize()[0]; }
+    /// The domain's cells, [0, cells) on each axis.
+    openvdb::CoordBBox cellBox() const { return {openvdb::Coord(0), cells - openvdb::Coord(1)}; }
     /// Whether cell ijk lies inside the simulation domain.
     bool inDomain(const openvdb::Coord& ijk) const
     {

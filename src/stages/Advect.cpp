@@ -138,7 +138,7 @@ private:
         for (bool w : mWalls) anyOpen = anyOpen || !w;
         const int margin = int(std::ceil(kLevelSetHalfWidth)) + 1;
         const CoordBBox keep(Coord(-margin), s.cells + Coord(margin - 1));
-        const CoordBBox domain(Coord(0), s.cells - Coord(1));
+        const CoordBBox domain = s.cellBox();
         resampleLevelSet(*s.surface, int(std::ceil(maxShift)) + 1, keep, [&] {
             return [&, in = tree::ValueAccessor<const FloatTree>(phi0),
                     vel = tree::ValueAccessor<const Vec3fTree>(u),

@@ -50,7 +50,7 @@ public:
         ParticleSet& p = s.particles;
         const FloatGrid* solid = s.collider.get();
         correctWithEscapedMarkers(phi, p, solid);
-        const CoordBBox cells(Coord(0), s.cells - Coord(1));
+        const CoordBBox cells = s.cellBox();
         reinitialize(phi, &cells);
         correctWithEscapedMarkers(phi, p, solid);
         adjustRadii(phi, p, mSettings);
@@ -67,7 +67,7 @@ public:
         const int frameEnd = int(std::floor((s.time + ctx.dt) * mFps + 1e-6));
         if (mReseedFrames > 0 && frameEnd - s.lastReseedFrame >= mReseedFrames) {
             deleteFarAndSurplus(phi, p, mSettings, /*surplus=*/true);
-            seedMarkers(phi, CoordBBox(Coord(0), s.cells - Coord(1)), p, mSettings,
+            seedMarkers(phi, s.cellBox(), p, mSettings,
                         uint64_t(frameEnd), solid);
             s.lastReseedFrame = frameEnd;
         }
