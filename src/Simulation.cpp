@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <spindrift/Simulation.h>
 
-#include "Fields.h"
-#include "Stage.h"
+#include "core/Fields.h"
+#include "stages/Stage.h"
 
 
 #include <sys/resource.h>

@@ -3,7 +3,7 @@
 /// only inside the domain, meshing to a closed surface on the walls, holding the reported volume.
 #include "TestUtil.h"
 
-#include "Fields.h"
+#include "core/Fields.h"
 
 #include <spindrift/Cache.h>
 #include <spindrift/Run.h>

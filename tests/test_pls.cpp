@@ -3,7 +3,7 @@
 /// particle motion, the cache's points grids, and the kinematic Enright/Zalesak cases.
 #include "TestUtil.h"
 
-#include "ParticleLevelSet.h"
+#include "levelset/ParticleLevelSet.h"
 
 #include <spindrift/Cache.h>
 #include <spindrift/Shapes.h>

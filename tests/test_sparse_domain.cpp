@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 /// Cost follows the liquid: the same water in a huge, empty domain allocates what it does in a
 /// tight tank (voxels, tiles, nodes and the process's peak memory).
-#include "BenchScenes.h"
+#include "commands/BenchScenes.h"
 #include "TestUtil.h"
 
 #include <spindrift/Simulation.h>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 /// Volume control (Kim et al. 2007): the controller's closed-loop response, outflow through open
 /// sides, and its scene keys.
-#include "Fields.h"
+#include "core/Fields.h"
 #include "TestUtil.h"
 
 #include <spindrift/Simulation.h>

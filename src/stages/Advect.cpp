@@ -7,11 +7,11 @@
 /// `solver.maccormack_band` cells of the interface or a collider it falls back to first-order
 /// semi-Lagrangian (Losasso et al. 2008, section III). Level set: semi-Lagrangian with an RK2
 /// trace on a band dilated by the step's displacement, then reinitialised to |grad phi| = 1.
-#include "../Fields.h"
-#include "../LevelSetAdvect.h"
-#include "../MacSampler.h"
-#include "../Stage.h"
-#include "../VolumeControl.h"
+#include "core/Fields.h"
+#include "levelset/LevelSetAdvect.h"
+#include "core/MacSampler.h"
+#include "stages/Stage.h"
+#include "levelset/VolumeControl.h"
 
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetTracker.h>

@@ -8,9 +8,9 @@
 /// filled. This is the
 /// layer-by-layer form of PhysBAM's extrapolation (reference method.md section 5.5); it never
 /// crosses solid faces, which stay at the solid velocity (zero for walls and static colliders).
-#include "../Boundary.h"
-#include "../Fields.h"
-#include "../Stage.h"
+#include "core/Boundary.h"
+#include "core/Fields.h"
+#include "stages/Stage.h"
 
 #include <openvdb/tree/LeafManager.h>
 

@@ -3,8 +3,8 @@
 /// @brief `applyForces`: body forces on the MAC faces: gravity, and vorticity confinement
 /// (Fedkiw, Stam, Jensen 2001: f = eps dx (N x omega), N = grad|omega| / |grad|omega||) in the
 /// liquid when physics.vorticity > 0; with strength 0 none of that work is done.
-#include "../Fields.h"
-#include "../Stage.h"
+#include "core/Fields.h"
+#include "stages/Stage.h"
 
 #include <memory>
 

@@ -3,10 +3,10 @@
 /// @brief The particle level set's two stages: `advectParticles` (before `advect`, in the same
 /// velocity u^n) and `correctLevelSet` (after it): correction, reinitialisation, correction,
 /// radius adjustment, removal and reincorporation, deletion, and reseeding every N frames.
-#include "../Fields.h"
-#include "../MacSampler.h"
-#include "../ParticleLevelSet.h"
-#include "../Stage.h"
+#include "core/Fields.h"
+#include "core/MacSampler.h"
+#include "levelset/ParticleLevelSet.h"
+#include "stages/Stage.h"
 
 #include <cmath>
 

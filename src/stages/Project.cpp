@@ -16,10 +16,10 @@
 /// A connected body of liquid with no Dirichlet face (a closed, full tank) is singular: its
 /// right-hand side is made compatible (mean removed) and one of its cells pinned to q = 0, which
 /// yields an exact solution of the singular system.
-#include "../Boundary.h"
-#include "../Fields.h"
-#include "../Stage.h"
-#include "../VolumeControl.h"
+#include "core/Boundary.h"
+#include "core/Fields.h"
+#include "stages/Stage.h"
+#include "levelset/VolumeControl.h"
 
 #include <openvdb/math/ConjGradient.h>
 #include <openvdb/tools/PoissonSolver.h>

@@ -3,9 +3,9 @@
 
 #include <spindrift/Shapes.h>
 
-#include "Fields.h"
-#include "LevelSetAdvect.h"
-#include "ParticleLevelSet.h"
+#include "core/Fields.h"
+#include "levelset/LevelSetAdvect.h"
+#include "levelset/ParticleLevelSet.h"
 
 #include <openvdb/tools/Interpolation.h>
 

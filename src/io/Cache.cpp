@@ -4,9 +4,9 @@
 #include <spindrift/Simulation.h>
 #include <spindrift/Version.h>
 
-#include "ClosedSurface.h"
-#include "Fields.h"
-#include "PointsIO.h"
+#include "io/ClosedSurface.h"
+#include "core/Fields.h"
+#include "io/PointsIO.h"
 
 #include <openvdb/io/File.h>
 #include <openvdb/tree/LeafManager.h>

@@ -4,7 +4,7 @@
 /// velocity, walls, colliders) and `spindrift verify` (analytic velocity fields).
 #pragma once
 
-#include "SparseClip.h"
+#include "core/SparseClip.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>

@@ -4,9 +4,9 @@
 #include <spindrift/SimState.h>
 #include <spindrift/Shapes.h>
 
-#include "Fields.h"
-#include "LevelSetAdvect.h"
-#include "ParticleLevelSet.h"
+#include "core/Fields.h"
+#include "levelset/LevelSetAdvect.h"
+#include "levelset/ParticleLevelSet.h"
 
 #include <openvdb/io/File.h>
 

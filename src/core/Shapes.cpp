@@ -3,7 +3,7 @@
 
 #include <spindrift/Assets.h>
 
-#include "SparseClip.h"
+#include "core/SparseClip.h"
 
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Prune.h>

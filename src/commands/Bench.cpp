@@ -3,7 +3,7 @@
 
 #include <spindrift/Simulation.h>
 
-#include "BenchScenes.h"
+#include "commands/BenchScenes.h"
 
 #include <nlohmann/json.hpp>
 #include <openvdb/tools/PointIndexGrid.h>

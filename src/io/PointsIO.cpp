@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "PointsIO.h"
+#include "io/PointsIO.h"
 
 #include <openvdb/points/PointAttribute.h>
 #include <openvdb/points/PointConversion.h>

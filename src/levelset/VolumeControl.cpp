@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "VolumeControl.h"
+#include "levelset/VolumeControl.h"
 
-#include "Boundary.h"
-#include "Fields.h"
+#include "core/Boundary.h"
+#include "core/Fields.h"
 
 #include <openvdb/tree/LeafManager.h>
 

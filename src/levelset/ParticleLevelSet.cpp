@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "ParticleLevelSet.h"
+#include "levelset/ParticleLevelSet.h"
 
-#include "LevelSetAdvect.h"
+#include "levelset/LevelSetAdvect.h"
 
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/SignedFloodFill.h>

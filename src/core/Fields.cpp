@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "Fields.h"
-#include "SparseClip.h"
+#include "core/Fields.h"
+#include "core/SparseClip.h"
 
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "ClosedSurface.h"
-#include "SparseClip.h"
+#include "io/ClosedSurface.h"
+#include "core/SparseClip.h"
 
 #include <spindrift/Shapes.h>
 

@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Domain.cpp
+/// @brief Scene sections `domain`, `time`, `physics` and `solver`.
+#include "scene/SceneJson.h"
+
+#include <algorithm>
+#include <iterator>
+
+namespace spindrift::scenejson {
+
+namespace {
+constexpr int kMinCellsPerAxis = 4;
+} // namespace
+
+DomainSpec parseDomain(const Json& root)
+{
+    const std::string path = "domain";
+    const Json& j = getObject("", root, path, {"min", "max", "voxel_size", "boundary"});
+    DomainSpec d;
+    d.min = getVec3(path, j, "min", d.min);
+    d.max = getVec3(path, j, "max", d.max);
+    d.voxelSize = getNumber(path, j, "voxel_size", d.voxelSize, kPositive);
+    const std::vector<std::string> sides(std::begin(kSideNames), std::end(kSideNames));
+    const Json& b = getObject(path, j, "boundary", sides);
+    for (int s = 0; s < 6; ++s) {
+        d.boundary[s] =
+            getEnum(child(path, "boundary"), b, sides[s], d.boundary[s], kBoundaryNames);
+    }
+    checkBox(path, d.min, d.max);
+    for (int a = 0; a < 3; ++a) {
+        const double extent = d.max[a] - d.min[a], cells = extent / d.voxelSize;
+        if (cells < kMinCellsPerAxis * (1 - 1e-9)) { // tolerate 0.04 / 0.01 = 3.9999999999999996
+            fail(path, "fewer than " + std::to_string(kMinCellsPerAxis) + " cells along " +
+                           "xyz"[a] + " (extent " + formatNumber(extent, 6) + " / voxel_size " +
+                           formatNumber(d.voxelSize) + " = " + formatNumber(cells, 6) + " cells)");
+        }
+    }
+    return d;
+}
+
+TimeSpec parseTime(const Json& root)
+{
+    const std::string path = "time";
+    const Json& j = getObject("", root, path, {"fps", "frames", "cfl", "max_substeps"});
+    TimeSpec t;
+    t.fps = getNumber(path, j, "fps", t.fps, kPositive);
+    t.frames = getInt(path, j, "frames", t.frames, kAtLeastOne);
+    t.cfl = getNumber(path, j, "cfl", t.cfl, kPositive);
+    t.maxSubsteps = getInt(path, j, "max_substeps", t.maxSubsteps, kAtLeastOne);
+    return t;
+}
+
+PhysicsSpec parsePhysics(const Json& root)
+{
+    const std::string path = "physics";
+    const Json& j = getObject("", root, path, {"gravity", "density", "vorticity"});
+    PhysicsSpec p;
+    p.gravity = getVec3(path, j, "gravity", p.gravity);
+    p.density = getNumber(path, j, "density", p.density, kPositive);
+    p.vorticity = getNumber(path, j, "vorticity", p.vorticity, kNonNegative);
+    return p;
+}
+
+SolverSpec parseSolver(const Json& root)
+{
+    const std::string path = "solver";
+    const Json& j = getObject("", root, path,
+                              {"velocity_advection", "maccormack_band", "pressure_tolerance",
+                               "pressure_max_iterations", "preconditioner", "extrapolation_cells"});
+    SolverSpec s;
+    s.velocityAdvection =
+        getEnum(path, j, "velocity_advection", s.velocityAdvection, kAdvectionNames);
+    s.maccormackBand = getInt(path, j, "maccormack_band", s.maccormackBand, kNonNegative);
+    s.pressureTolerance =
+        getNumber(path, j, "pressure_tolerance", s.pressureTolerance, kOpenUnitInterval);
+    s.pressureMaxIterations =
+        getInt(path, j, "pressure_max_iterations", s.pressureMaxIterations, kAtLeastOne);
+    s.preconditioner = getEnum(path, j, "preconditioner", s.preconditioner, kPreconditionerNames);
+    s.extrapolationCells =
+        getInt(path, j, "extrapolation_cells", s.extrapolationCells, kNonNegative);
+    return s;
+}
+
+Json domainToJson(const DomainSpec& d)
+{
+    Json boundary;
+    for (int s = 0; s < 6; ++s) boundary[kSideNames[s]] = nameOf(d.boundary[s], kBoundaryNames);
+    return {{"min", d.min}, {"max", d.max}, {"voxel_size", d.voxelSize}, {"boundary", boundary}};
+}
+
+Json timeToJson(const TimeSpec& t)
+{
+    return {{"fps", t.fps}, {"frames", t.frames}, {"cfl", t.cfl}, {"max_substeps", t.maxSubsteps}};
+}
+
+Json physicsToJson(const PhysicsSpec& p)
+{
+    return {{"gravity", p.gravity}, {"density", p.density}, {"vorticity", p.vorticity}};
+}
+
+Json solverToJson(const SolverSpec& s)
+{
+    return {{"velocity_advection", nameOf(s.velocityAdvection, kAdvectionNames)},
+            {"maccormack_band", s.maccormackBand},
+            {"pressure_tolerance", s.pressureTolerance},
+            {"pressure_max_iterations", s.pressureMaxIterations},
+            {"preconditioner", nameOf(s.preconditioner, kPreconditionerNames)},
+            {"extrapolation_cells", s.extrapolationCells}};
+}
+
+} // namespace spindrift::scenejson

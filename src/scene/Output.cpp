@@ -1,0 +1,58 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Output.cpp
+/// @brief Scene section `output`: cache folder, channels, compression.
+#include "scene/SceneJson.h"
+
+#include <algorithm>
+#include <iterator>
+
+namespace spindrift::scenejson {
+
+namespace {
+
+std::vector<std::string> parseChannels(const std::string& path, const Json* list,
+                                       const std::vector<std::string>& def)
+{
+    if (!list) return def;
+    if (!list->is_array()) failValue(path, "expected an array of channel names", *list);
+    const std::vector<std::string>& known = knownChannels();
+    std::vector<std::string> channels;
+    for (std::size_t i = 0; i < list->size(); ++i) {
+        const Json& c = (*list)[i];
+        if (!c.is_string() ||
+            std::find(known.begin(), known.end(), c.get_ref<const std::string&>()) == known.end()) {
+            failValue(element(path, i), oneOf(known), c);
+        }
+        const std::string& name = c.get_ref<const std::string&>();
+        if (std::find(channels.begin(), channels.end(), name) != channels.end()) {
+            fail(element(path, i), "duplicate channel " + quoteString(name));
+        }
+        channels.push_back(name);
+    }
+    return channels;
+}
+
+} // namespace
+
+OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs::path& baseDir)
+{
+    const std::string path = "output";
+    const Json& j = getObject("", root, path, {"dir", "channels", "compression"});
+    OutputSpec o;
+    // A dir given in the scene is relative to the scene's folder; the default is relative to
+    // the working directory, so `spindrift run scenes/x.json` writes ./out/x.
+    o.dir = find(j, "dir") ? resolvePath(baseDir, getString(path, j, "dir", ""))
+                           : resolvePath(fs::current_path(), "out/" + sceneName);
+    o.channels = parseChannels(child(path, "channels"), find(j, "channels"), o.channels);
+    o.compression = getEnum(path, j, "compression", o.compression, kCompressionNames);
+    return o;
+}
+
+Json outputToJson(const OutputSpec& o)
+{
+    return {{"dir", o.dir},
+            {"channels", o.channels},
+            {"compression", nameOf(o.compression, kCompressionNames)}};
+}
+
+} // namespace spindrift::scenejson
