@@ -7,11 +7,14 @@
 
 #include <sys/resource.h>
 
+#include <tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 namespace spindrift {
 
@@ -30,7 +33,13 @@ double stateMemoryMB(const SimState& s)
     for (const GridBase* g : {static_cast<const GridBase*>(s.surface.get()),
                               static_cast<const GridBase*>(s.velocity.get()),
                               static_cast<const GridBase*>(s.pressure.get()),
-                              static_cast<const GridBase*>(s.collider.get())})
+                              static_cast<const GridBase*>(s.collider.get()),
+                              static_cast<const GridBase*>(s.sph.weight.get()),
+                              static_cast<const GridBase*>(s.sph.faceWeight.get()),
+                              static_cast<const GridBase*>(s.sph.rasterised.get()),
+                              static_cast<const GridBase*>(s.sph.spread.get()),
+                              static_cast<const GridBase*>(s.sph.velocity.get()),
+                              static_cast<const GridBase*>(s.sph.pressure.get())})
         if (g) bytes += double(g->memUsage());
     bytes += double(s.particles.memoryBytes());
     return bytes / 1048576.0;
@@ -49,14 +58,21 @@ Simulation::~Simulation() = default;
 /// The substep, top to bottom. A stage the scene does not need is not built at all.
 void Simulation::buildStages()
 {
-    if (mScene.pls.enabled) mStages.push_back(makeAdvectParticlesStage(mScene));
-    mStages.push_back(makeAdvectStage(mScene));
-    if (mScene.pls.enabled) mStages.push_back(makeCorrectLevelSetStage(mScene));
-    const auto& g = mScene.physics.gravity;
-    if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
-        mStages.push_back(makeForcesStage(mScene));
-    mStages.push_back(makeProjectStage(mScene));
-    mStages.push_back(makeExtrapolateStage(mScene));
+    // SPH alone with no level-set liquid needs none of the grid stages.
+    const bool grid = !(mScene.spray.coupling == SpraySpec::Coupling::SphOnly &&
+                        mScene.liquid.initial.empty());
+    if (grid) {
+        if (mScene.pls.enabled) mStages.push_back(makeAdvectParticlesStage(mScene));
+        mStages.push_back(makeAdvectStage(mScene));
+        if (mScene.pls.enabled) mStages.push_back(makeCorrectLevelSetStage(mScene));
+        const auto& g = mScene.physics.gravity;
+        if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
+            mStages.push_back(makeForcesStage(mScene));
+        mStages.push_back(makeProjectStage(mScene));
+        mStages.push_back(makeExtrapolateStage(mScene));
+    }
+    if (mScene.spray.enabled())
+        for (auto& stage : makeSphStages(mScene)) mStages.push_back(std::move(stage));
 }
 
 std::vector<std::string> Simulation::stageNames() const
@@ -66,6 +82,27 @@ std::vector<std::string> Simulation::stageNames() const
     return names;
 }
 
+/// Largest |v| component of the SPH particles (0 without SPH); NaN if any is not finite.
+double Simulation::maxSprayVelocity() const
+{
+    if (!mScene.spray.enabled()) return 0.0;
+    const ParticleSet& p = mState.particles;
+    return tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, p.size()), 0.0,
+        [&](const tbb::blocked_range<size_t>& r, double m) {
+            for (size_t i = r.begin(); i != r.end(); ++i) {
+                if (p.kind[i] != ParticleKind::Spray) continue;
+                for (int a = 0; a < 3; ++a) {
+                    const double v = std::abs(double(p.velocity[i][a]));
+                    if (!(v <= m)) m = std::isfinite(v) ? v : std::numeric_limits<double>::quiet_NaN();
+                    if (std::isnan(m)) return m;
+                }
+            }
+            return m;
+        },
+        [](double a, double b) { return std::isnan(a) || std::isnan(b) ? std::nan("") : std::max(a, b); });
+}
+
 /// CFL-limited step: the fastest face moves at most `cfl` cells. sqrt(|g| dx) bounds the speed
 /// gravity adds during the step, so a liquid at rest still gets a finite step.
 double Simulation::substepLength(double timeLeft) const
@@ -73,7 +110,8 @@ double Simulation::substepLength(double timeLeft) const
     const double dx = mState.voxelSize();
     const auto& g = mScene.physics.gravity;
     const double gmag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-    const double speed = maxVelocity(*mState.velocity) + std::sqrt(gmag * dx);
+    const double speed =
+        std::max(maxVelocity(*mState.velocity), maxSprayVelocity()) + std::sqrt(gmag * dx);
     const double dt = speed > 0 ? mScene.time.cfl * dx / speed : timeLeft;
     // Avoid a sliver step at the end of the frame: split the remainder evenly.
     const double steps = std::ceil(timeLeft / dt - 1e-9);
@@ -99,7 +137,8 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
             dt = timeLeft;  // the frame must end; record that the CFL limit was exceeded
             stats.substepsLimited = true;
         }
-        stats.maxCfl = std::max(stats.maxCfl, maxVelocity(*mState.velocity) * dt / dx);
+        stats.maxCfl = std::max(
+            stats.maxCfl, std::max(maxVelocity(*mState.velocity), maxSprayVelocity()) * dt / dx);
 
         SubstepDiagnostics diag;
         StepContext ctx{mScene, dt, diag};
@@ -112,6 +151,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         ++stats.substeps;
 
         stats.pressureIterations = std::max(stats.pressureIterations, diag.pressureIterations);
+        stats.sphIterations = std::max(stats.sphIterations, mState.sph.iterations);
         stats.pressureResidual = std::max(stats.pressureResidual, diag.pressureResidual);
         if (!diag.pressureConverged) ++stats.pressureFailures;
         stats.pressureUnknowns = diag.pressureUnknowns;
@@ -119,7 +159,8 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         stats.pressureSolveSeconds += diag.pressureSolveSeconds;
         stats.maxVolumeDivergence =
             std::max(stats.maxVolumeDivergence, std::abs(diag.volumeDivergence));
-        if (hasNonFinite(*mState.velocity) || hasNonFinite(*mState.surface))
+        if (hasNonFinite(*mState.velocity) || hasNonFinite(*mState.surface) ||
+            !std::isfinite(maxSprayVelocity()))
             throw SimulationError("the solver produced NaN or infinite values in frame " +
                                   std::to_string(stats.frame) + ", substep " +
                                   std::to_string(stats.substeps));
@@ -128,7 +169,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     mState.frame = stats.frame;
 
     stats.time = mState.time;
-    stats.maxVelocity = maxVelocity(*mState.velocity);
+    stats.maxVelocity = std::max(maxVelocity(*mState.velocity), maxSprayVelocity());
     for (size_t i = 0; i < mStages.size(); ++i)
         stats.stageSeconds.emplace_back(mStages[i]->name(), stageSeconds[i]);
     stats.liquidVoxels = mState.surface->activeVoxelCount();
@@ -136,6 +177,12 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
                             mState.particles.count(ParticleKind::Positive);
     stats.sprayParticles = mState.particles.count(ParticleKind::Spray);
     stats.bubbleParticles = mState.particles.count(ParticleKind::Bubble);
+    if (mScene.spray.enabled()) {
+        const double dx = mState.voxelSize();
+        stats.sprayVolume =
+            double(stats.sprayParticles) * dx * dx * dx / mScene.spray.targetParticlesPerCell;
+        stats.sphUnknowns = mState.sph.unknowns;
+    }
     stats.velocityVoxels = mState.velocity->activeVoxelCount();
     stats.liquidVolume = liquidVolume(mState);
     stats.volumeTarget = mState.volumeTarget;

@@ -283,10 +283,10 @@ TEST(SceneParse, WantsChannelReflectsOutputChannels)
 TEST(SceneParse, KnownChannelsAreAllAccepted)
 {
     const std::vector<std::string> expected{"surface", "vel",   "pressure", "collider",
-                                            "vel_mac", "spray", "bubbles"};
+                                            "vel_mac", "spray", "bubbles", "sph_density"};
     EXPECT_EQ(knownChannels(), expected);
     const Scene s = parseScene(R"({"output": {"channels":
-        ["surface", "vel", "pressure", "collider", "vel_mac", "spray", "bubbles"]}})",
+        ["surface", "vel", "pressure", "collider", "vel_mac", "spray", "bubbles", "sph_density"]}})",
                                "/");
     EXPECT_EQ(s.output.channels, expected);
 }
@@ -552,7 +552,7 @@ TEST(SceneErrors, BadEnumValueListsChoices)
     EXPECT_EQ(errorOf(R"({"solver": {"preconditioner": 1}})"),
               R"(solver.preconditioner: expected one of "ic", "jacobi", got 1)");
     EXPECT_EQ(errorOf(R"({"spray": {"coupling": "oneway"}})"),
-              R"(spray.coupling: expected one of "off", "one_way", "two_way", got "oneway")");
+              R"(spray.coupling: expected one of "off", "sph_only", "one_way", "two_way", got "oneway")");
     EXPECT_EQ(errorOf(R"({"output": {"compression": "gzip"}})"),
               R"(output.compression: expected one of "blosc", "zip", "none", got "gzip")");
     EXPECT_EQ(errorOf(R"({"colliders": [{"type": "cone"}]})"),
@@ -563,7 +563,7 @@ TEST(SceneErrors, UnknownChannelListsKnownChannels)
 {
     EXPECT_EQ(errorOf(R"({"output": {"channels": ["surface", "velocity"]}})"),
               R"(output.channels[1]: expected one of "surface", "vel", "pressure", "collider", )"
-              R"("vel_mac", "spray", "bubbles", got "velocity")");
+              R"("vel_mac", "spray", "bubbles", "sph_density", got "velocity")");
 }
 
 TEST(SceneErrors, DuplicateChannelIsRejected)

@@ -101,9 +101,57 @@ struct LiquidSpec {
     VolumeControlSpec volumeControl;
 };
 
+/// Particles for the diffuse SPH solver (Losasso et al. 2008, sections III-IV): a box or
+/// sphere filled at `particles_per_cell`, a level set from a VDB file, or explicit points.
+struct SphShapeSpec {
+    enum class Type { Box, Sphere, Vdb, Points };
+    Type type = Type::Box;
+    ShapeSpec shape;                     ///< geometry (box, sphere, vdb)
+    std::vector<Vec3> positions;         ///< points: world positions (m)
+    int particlesPerCell = 8;
+    Vec3 velocity{0, 0, 0};
+    double rate = 0;                     ///< sources: particles per second
+    double start = 0, end = 1e30;        ///< sources: active time window (s)
+    std::string jsonPath;
+};
+
+/// The target density factor Phi_T(x, t): a constant, keyframes over time (linear between, held
+/// beyond the ends), or a per-cell factor from a VDB float grid (its background outside).
+struct TargetDensitySpec {
+    enum class Type { Constant, Keyframes, Grid };
+    Type type = Type::Constant;
+    double value = 1.0;
+    std::vector<std::array<double, 2>> keys; ///< [t, factor], times increasing
+    std::string file, grid;                  ///< Grid: absolute path and grid name
+    std::string jsonPath = "spray.target_density";
+    bool isDefault() const { return type == Type::Constant && value == 1.0; }
+};
+
 struct SpraySpec {
-    enum class Coupling { Off, OneWay, TwoWay };
+    /// off: removed negative markers fly ballistically. sph_only: SPH particles alone, no level
+    /// set needed. one_way / two_way: removed negative markers become SPH particles too.
+    enum class Coupling { Off, SphOnly, OneWay, TwoWay };
     Coupling coupling = Coupling::Off;
+    double targetParticlesPerCell = 8;  ///< n_t: particles per cell at the target density
+    double dtau = 0.25;                 ///< density targeting time (s)
+    double ballisticFraction = 0.15;    ///< n_b / n_t: at or below, cells leave the solve
+    TargetDensitySpec targetDensity;
+    /// Divergence D = ln(W / (n_t Phi_T)) / dtau (paper's eq. 5 target) instead of
+    /// incompressibility with partial enforcement; on by default when target_density is given.
+    bool densityTargeting = false;
+    bool expansionOnly = false;         ///< clamp D >= 0: over-dense regions expand only
+    bool variableDensity = false;       ///< beta = n_t / W per cell
+    double flipRatio = 1.0;             ///< 1 = FLIP, 0 = PIC
+    /// The paper's per-particle PIC blend (section IV): where the particles' local velocity
+    /// spread reaches this speed (m/s) a particle takes the grid velocity (PIC); 0 = off.
+    double picVarianceSpeed = 0.0;
+    /// kappa (1/s): in the incompressible mode over-dense cells expand at
+    /// D = kappa max(0, (W - n_b)/(n_t - n_b) - 1); 0 = purely incompressible (method.md 3.7 a)
+    double divergenceExpansion = 0.0;
+    double kernelRadius = 1.5;          ///< SPH kernel radius (cells)
+    std::vector<SphShapeSpec> initial;
+    std::vector<SphShapeSpec> sources;
+    bool enabled() const { return coupling != Coupling::Off; }
 };
 
 struct OutputSpec {

@@ -14,8 +14,23 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <vector>
 
 namespace spindrift {
+
+/// The diffuse SPH solver's grids (Losasso et al. 2008, section IV), rebuilt every substep over
+/// the cells the particles' kernels reach; all null when the scene has no SPH.
+struct SphFields {
+    openvdb::FloatGrid::Ptr weight;     ///< W: kernel-weighted particles per cell (cell centres)
+    openvdb::Vec3fGrid::Ptr faceWeight; ///< Phi per axis on MAC faces (staggered as velocity)
+    openvdb::Vec3fGrid::Ptr rasterised; ///< particle velocities on faces (u bar), kept for FLIP
+    openvdb::Vec3fGrid::Ptr spread;     ///< per face: variance of the particles' velocity (m^2/s^2);
+                                        ///< only with spray.pic_variance_speed
+    openvdb::Vec3fGrid::Ptr velocity;   ///< the faces after the SPH projection
+    openvdb::FloatGrid::Ptr pressure;   ///< scaled pressure of the last SPH solve (unknown cells)
+    int iterations = 0;                 ///< CG iterations of the last solve
+    uint64_t unknowns = 0;              ///< cells in the last solve
+};
 
 struct SimState {
     openvdb::math::Transform::Ptr xform;  ///< cell-centred simulation transform
@@ -25,6 +40,8 @@ struct SimState {
     openvdb::FloatGrid::Ptr pressure;     ///< pressure (Pa) on liquid cells from the last solve
     openvdb::FloatGrid::Ptr collider;     ///< collider level set (phi < 0 solid); null: none
     ParticleSet particles;                ///< markers, spray and bubbles (empty: no PLS)
+    SphFields sph;                        ///< diffuse SPH grids (null without SPH)
+    std::vector<double> sourceCarry;      ///< SPH sources: fraction of a particle owed
     int lastReseedFrame = 0;              ///< frame of the last particle reseed
     double volumeTarget = 0;              ///< liquid volume to hold (m^3): initial - outflow
     double volumeErrorIntegral = 0;       ///< time integral of the relative volume error (s)

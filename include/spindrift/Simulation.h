@@ -38,7 +38,7 @@ struct FrameStats {
     int substeps = 0;
     bool substepsLimited = false; ///< time.max_substeps forced a step above the CFL limit
     double maxCfl = 0;          ///< largest max|u| dt / dx over the substeps
-    double maxVelocity = 0;     ///< max |u| component at the end of the frame (m/s)
+    double maxVelocity = 0;     ///< max |u| component (faces, SPH particles) at frame end (m/s)
     double wallSeconds = 0;
     std::vector<std::pair<std::string, double>> stageSeconds; ///< in stage order
     double liquidVolume = 0;    ///< m^3
@@ -53,6 +53,9 @@ struct FrameStats {
     int pressureIterationsTotal = 0; ///< summed over the substeps
     double pressureSolveSeconds = 0; ///< CG time summed over the substeps
     uint64_t markerParticles = 0, sprayParticles = 0, bubbleParticles = 0;
+    double sprayVolume = 0;     ///< m^3: SPH particles * dx^3 / target_particles_per_cell
+    uint64_t sphUnknowns = 0;   ///< cells in the last SPH solve
+    int sphIterations = 0;      ///< largest SPH CG iteration count over the substeps
     double peakMemoryMB = 0;    ///< peak resident set size of the process
 };
 
@@ -83,6 +86,7 @@ public:
 private:
     void buildStages();
     double substepLength(double timeLeft) const;
+    double maxSprayVelocity() const;
 
     Scene mScene;
     SimState mState;

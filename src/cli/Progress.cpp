@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "Progress.h"
 
+#include <string>
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -36,11 +38,15 @@ void Progress::frameDone(const FrameStats& s, int frames, const std::string& fil
 {
     ++mFramesDone;
     if (mTerminal) return;  // the live line says it all
+    std::string sph;
+    if (s.sprayVolume > 0)
+        sph = ", spray " + std::to_string(s.sprayParticles) + " particles (SPH " +
+              std::to_string(s.sphIterations) + " it)";
     std::fprintf(stderr,
                  "frame %d/%d: %d substeps, %.2f s, max|u| %.3g m/s, volume %.6g m^3, "
-                 "pressure %d it -> %s\n",
+                 "pressure %d it%s -> %s\n",
                  s.frame, frames, s.substeps, s.wallSeconds, s.maxVelocity, s.liquidVolume,
-                 s.pressureIterations, file.c_str());
+                 s.pressureIterations, sph.c_str(), file.c_str());
 }
 
 void Progress::finish()

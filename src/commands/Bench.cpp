@@ -215,8 +215,80 @@ ChildRun runInChild(const std::string& scene)
 
 } // namespace
 
+namespace {
+
+/// An SPH-only block of @a cellsAcross^3 cells at 8 particles per cell (2 cm cells), in a closed
+/// tank @a scale times the block's size per axis (block in its lower corner).
+std::string sphBlockScene(int cellsAcross, double scale)
+{
+    const double dx = 0.02, side = cellsAcross * dx, tank = (side + 4 * dx) * scale;
+    char text[900];
+    std::snprintf(text, sizeof(text), R"({ "name": "sphbench",
+        "domain": { "min": [0,0,0], "max": [%.6g,%.6g,%.6g], "voxel_size": %.6g,
+                    "boundary": {"y+": "wall"} },
+        "time": { "fps": 1000, "frames": 3 },
+        "particle_level_set": { "enabled": false },
+        "spray": { "coupling": "sph_only", "target_particles_per_cell": 8,
+                   "initial": [ { "type": "box", "min": [%.6g,0,%.6g], "max": [%.6g,%.6g,%.6g],
+                                  "particles_per_cell": 8 } ] } })",
+                  tank, tank, tank, dx, 2 * dx, 2 * dx, side + 2 * dx, side, side + 2 * dx);
+    return text;
+}
+
+struct SphBench {
+    size_t particles = 0;
+    double secondsPerSubstep = 0, bytesPerParticle = 0;
+    std::map<std::string, double> stage; ///< s per substep
+};
+
+/// One substep of SPH at a time (1 ms frames): the mean of frames 2 and 3 (frame 1 pays the
+/// first allocation of every grid).
+SphBench runSph(int cellsAcross, double scale)
+{
+    Simulation sim(parseScene(sphBlockScene(cellsAcross, scale), "/tmp"));
+    SphBench r;
+    r.particles = sim.state().particles.size();
+    sim.advanceFrame();
+    int substeps = 0;
+    for (int f = 0; f < 2; ++f) {
+        const FrameStats st = sim.advanceFrame();
+        substeps += st.substeps;
+        for (const auto& [name, sec] : st.stageSeconds) r.stage[name] += sec;
+    }
+    for (auto& [name, sec] : r.stage) {
+        sec /= std::max(1, substeps);
+        r.secondsPerSubstep += sec;
+    }
+    r.bytesPerParticle = stateMemoryMB(sim.state()) * 1048576.0 / double(std::max<size_t>(1, r.particles));
+    return r;
+}
+
+} // namespace
+
 int runBenchmarks(const BenchOptions& options, std::FILE* out)
 {
+    {
+        // Diffuse SPH first: its blocks are the largest allocations of the run.
+        std::fprintf(out, "## Diffuse SPH: one substep, a block at 8 particles per cell (2 cm "
+                          "cells), no grid stages\n\n"
+                          "| particles | tank | particles/s | s/substep | weights s | rasterise s | "
+                          "solve s | gather s | move s | bytes/particle |\n"
+                          "|---|---|---|---|---|---|---|---|---|---|\n");
+        std::vector<std::pair<int, double>> cases{{50, 1.0}, {50, 2.0}};
+        if (!options.quick) cases.push_back({80, 1.0});
+        for (const auto& [n, scale] : cases) {
+            const SphBench r = runSph(n, scale);
+            auto st = [&](const char* k) { return r.stage.count(k) ? r.stage.at(k) : 0.0; };
+            std::fprintf(out, "| %.2fM | %s | %.3g | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n",
+                         double(r.particles) / 1e6, scale > 1 ? "8x volume" : "tight",
+                         double(r.particles) / std::max(1e-9, r.secondsPerSubstep),
+                         r.secondsPerSubstep, st("sphWeights"), st("sphRasterise"),
+                         st("sphSolve"), st("sphGather"), st("sphMove"), r.bytesPerParticle);
+            std::fflush(out);
+        }
+        std::fprintf(out, "\n");
+    }
+
     const int frames = 6;
     std::fprintf(out, "## Dam break (default scene geometry), %d frames at 24 fps, wall time\n\n",
                  frames);

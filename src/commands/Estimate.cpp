@@ -4,6 +4,8 @@
 #include <spindrift/Assets.h>
 #include <spindrift/Shapes.h>
 
+#include "sph/Sph.h"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -39,6 +41,9 @@ VolumeArea clippedBox(const ShapeSpec& s, const DomainSpec& d)
 CellEstimate estimateScene(const Scene& scene)
 {
     rejectUnsupportedShapes(scene);
+    // The SPH target mask is read now, so `check` and `run` refuse a missing file or grid before
+    // any frame is simulated.
+    if (scene.spray.enabled()) sph::TargetDensity mask(scene.spray.targetDensity);
     CellEstimate est;
     const DomainSpec& d = scene.domain;
     const double dx = d.voxelSize, cell = dx * dx * dx;

@@ -6,6 +6,7 @@
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
 #include "levelset/ParticleLevelSet.h"
+#include "sph/Sph.h"
 
 #include <openvdb/tools/Interpolation.h>
 
@@ -86,6 +87,7 @@ SimState makeInitialState(const Scene& scene)
                     PlsSettings::fromScene(scene), /*seed=*/0, s.collider.get());
         s.particles.sortByLeaf(*s.xform);
     }
+    if (scene.spray.enabled()) sph::seedInitial(s, scene);
     s.pressure = FloatGrid::create(0.0f);
     s.pressure->setTransform(s.xform->copy());
     s.pressure->setName("pressure");

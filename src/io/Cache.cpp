@@ -131,6 +131,15 @@ void writeFrame(const Scene& scene, const SimState& state, const std::string& di
             const ParticleKind k = channel == "spray" ? ParticleKind::Spray : ParticleKind::Bubble;
             grids.push_back(toPointsGrid(state.particles, *state.xform, channel,
                                          [k](ParticleKind x) { return x == k; }, false));
+        } else if (channel == "sph_density" && state.sph.weight) {
+            // W / n_t: 1 where the particles sit at their target density.
+            FloatGrid::Ptr g = state.sph.weight->deepCopy();
+            const float scale = float(1.0 / scene.spray.targetParticlesPerCell);
+            for (auto it = g->tree().beginLeaf(); it; ++it)
+                for (auto v = it->beginValueOn(); v; ++v) v.setValue(*v * scale);
+            g->setName("sph_density");
+            g->setGridClass(GRID_FOG_VOLUME);
+            grids.push_back(g);
         } else if (channel == "collider" && state.collider) {
             FloatGrid::Ptr g = state.collider->deepCopy();
             g->setName("collider");

@@ -72,11 +72,13 @@ void deleteOutside(ParticleSet& particles, const openvdb::BBoxd& domain,
                    const openvdb::FloatGrid* solid);
 
 /// RK2 through the velocity field of markers (and bubbles, with @a bubbleRise added when deep);
-/// spray moves ballistically: x += dt v, then v += dt g. @a makeSampler() returns a callable
+/// spray moves ballistically on the exact parabola, x += dt v + dt^2 g / 2, then v += dt g,
+/// unless @a moveSpray is false (the SPH stages move it). @a makeSampler() returns a callable
 /// `Vec3f(const Vec3f& world)` for one thread.
 template<typename SamplerFactory>
 void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
-                     const openvdb::FloatGrid* phi, const SamplerFactory& makeSampler)
+                     const openvdb::FloatGrid* phi, const SamplerFactory& makeSampler,
+                     bool moveSpray = true)
 {
     const float h = float(dt);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
@@ -93,7 +95,8 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
                 break;
             }
             case ParticleKind::Spray:
-                x += h * p.velocity[i];
+                if (!moveSpray) break;
+                x += h * p.velocity[i] + (0.5f * h * h) * gravity;
                 p.velocity[i] += h * gravity;
                 break;
             case ParticleKind::Bubble: {

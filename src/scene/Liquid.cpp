@@ -21,7 +21,10 @@ const ShapeKeys kShapeKeys[] = {
     {ShapeSpec::Type::Vdb, {"file"}, {"grid"}},
 };
 
-ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& baseDir)
+} // namespace
+
+ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& baseDir,
+                     const std::vector<std::string>& extraKeys)
 {
     if (!j.is_object()) failValue(path, "expected an object", j);
     ShapeSpec s;
@@ -36,6 +39,7 @@ ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& bas
     std::vector<std::string> allowed{"type", "velocity"};
     allowed.insert(allowed.end(), keys.required.begin(), keys.required.end());
     allowed.insert(allowed.end(), keys.optional.begin(), keys.optional.end());
+    allowed.insert(allowed.end(), extraKeys.begin(), extraKeys.end());
     checkUnknownKeys(j, path, allowed);
     for (const std::string& key : keys.required) {
         if (!find(j, key)) {
@@ -64,6 +68,8 @@ ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& bas
 }
 
 
+namespace {
+
 VolumeControlSpec parseVolumeControl(const Json& liquid)
 {
     const std::string path = "liquid.volume_control";
@@ -73,6 +79,8 @@ VolumeControlSpec parseVolumeControl(const Json& liquid)
     v.timeConstant = getNumber(path, j, "time_constant", v.timeConstant, kPositive);
     return v;
 }
+
+} // namespace
 
 Json shapeToJson(const ShapeSpec& s)
 {
@@ -95,8 +103,6 @@ Json shapeToJson(const ShapeSpec& s)
     j["velocity"] = s.velocity;
     return j;
 }
-
-} // namespace
 
 std::vector<ShapeSpec> parseShapes(const std::string& path, const Json* list,
                                    const fs::path& baseDir)

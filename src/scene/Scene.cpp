@@ -67,7 +67,8 @@ bool Scene::wantsChannel(const std::string& c) const
 const std::vector<std::string>& knownChannels()
 {
     static const std::vector<std::string> kChannels{"surface", "vel",   "pressure", "collider",
-                                                    "vel_mac", "spray", "bubbles"};
+                                                    "vel_mac", "spray", "bubbles",
+                                                    "sph_density"};
     return kChannels;
 }
 

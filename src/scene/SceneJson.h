@@ -94,9 +94,16 @@ inline constexpr Named<SolverSpec::Advection> kAdvectionNames[] = {
 inline constexpr Named<SolverSpec::Preconditioner> kPreconditionerNames[] = {
     {"ic", SolverSpec::Preconditioner::IncompleteCholesky},
     {"jacobi", SolverSpec::Preconditioner::Jacobi}};
-inline constexpr Named<SpraySpec::Coupling> kCouplingNames[] = {{"off", SpraySpec::Coupling::Off},
-                                                         {"one_way", SpraySpec::Coupling::OneWay},
-                                                         {"two_way", SpraySpec::Coupling::TwoWay}};
+inline constexpr Named<SpraySpec::Coupling> kCouplingNames[] = {
+    {"off", SpraySpec::Coupling::Off},
+    {"sph_only", SpraySpec::Coupling::SphOnly},
+    {"one_way", SpraySpec::Coupling::OneWay},
+    {"two_way", SpraySpec::Coupling::TwoWay}};
+inline constexpr Named<SphShapeSpec::Type> kSphShapeNames[] = {
+    {"box", SphShapeSpec::Type::Box},
+    {"sphere", SphShapeSpec::Type::Sphere},
+    {"vdb", SphShapeSpec::Type::Vdb},
+    {"points", SphShapeSpec::Type::Points}};
 inline constexpr Named<OutputSpec::Compression> kCompressionNames[] = {
     {"blosc", OutputSpec::Compression::Blosc},
     {"zip", OutputSpec::Compression::Zip},
@@ -162,6 +169,11 @@ PlsSpec parsePls(const Json& root);
 LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir);
 std::vector<ShapeSpec> parseShapes(const std::string& path, const Json* list,
                                    const fs::path& baseDir);
+/// One liquid or collider shape; @a extraKeys are allowed beside the shape's own (the caller
+/// reads them).
+ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& baseDir,
+                     const std::vector<std::string>& extraKeys = {});
+Json shapeToJson(const ShapeSpec& s);
 SpraySpec parseSpray(const Json& root, const fs::path& baseDir);
 OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs::path& baseDir);
 

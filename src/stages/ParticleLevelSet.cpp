@@ -20,7 +20,8 @@ class AdvectParticlesStage final : public Stage {
 public:
     explicit AdvectParticlesStage(const Scene& scene)
         : mGravity(float(scene.physics.gravity[0]), float(scene.physics.gravity[1]),
-                   float(scene.physics.gravity[2]))
+                   float(scene.physics.gravity[2])),
+          mMoveSpray(!scene.spray.enabled())
     {
     }
     const char* name() const override { return "advectParticles"; }
@@ -28,11 +29,12 @@ public:
     {
         const Vec3fGrid& mac = *s.velocity;
         advectParticles(s.particles, ctx.dt, mGravity, s.surface.get(),
-                        [&mac] { return MacSampler(mac); });
+                        [&mac] { return MacSampler(mac); }, mMoveSpray);
     }
 
 private:
     Vec3f mGravity;
+    bool mMoveSpray; ///< false: SPH particles, moved by sphMove
 };
 
 class CorrectLevelSetStage final : public Stage {

@@ -18,24 +18,21 @@
 /// yields an exact solution of the singular system.
 #include "core/Boundary.h"
 #include "core/Fields.h"
+#include "core/Poisson.h"
 #include "stages/Stage.h"
 #include "levelset/VolumeControl.h"
 
-#include <openvdb/math/ConjGradient.h>
-#include <openvdb/tools/PoissonSolver.h>
 #include <openvdb/tree/LeafManager.h>
-#include <openvdb/util/NullInterrupter.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <deque>
 
 namespace spindrift {
 
 using namespace openvdb;
-using Matrix = tools::poisson::LaplacianMatrix;
-using Vector = math::pcg::Vector<double>;
+using Matrix = PoissonMatrix;
+using Vector = PoissonVector;
 using IndexTree = Int32Tree;
 
 namespace {
@@ -60,40 +57,6 @@ BoolTree::Ptr liquidUnknowns(const SimState& s, const Scene& scene)
         tools::pruneInactive(*mask);
     }
     return mask;
-}
-
-/// Make every connected body of liquid without a Dirichlet face solvable (see file comment).
-void fixNeumannBodies(Matrix& A, Vector& b, const std::vector<uint8_t>& dirichlet)
-{
-    const Index32 n = A.numRows();
-    std::vector<int32_t> label(n, -1);
-    std::vector<Index32> body;
-    std::deque<Index32> queue;
-    for (Index32 seed = 0; seed < n; ++seed) {
-        if (label[seed] >= 0) continue;
-        body.clear();
-        bool open = false;
-        label[seed] = 1;
-        queue.push_back(seed);
-        while (!queue.empty()) {
-            const Index32 r = queue.front();
-            queue.pop_front();
-            body.push_back(r);
-            open = open || dirichlet[r];
-            const auto row = A.getConstRow(r);
-            for (auto it = row.cbegin(); it; ++it)
-                if (label[it.column()] < 0) {
-                    label[it.column()] = 1;
-                    queue.push_back(it.column());
-                }
-        }
-        if (open) continue;
-        double mean = 0;
-        for (Index32 r : body) mean += b[r];
-        mean /= double(body.size());
-        for (Index32 r : body) b[r] -= mean;
-        A.setValue(body.front(), body.front(), A.getValue(body.front(), body.front()) + 1.0);
-    }
 }
 
 class ProjectStage final : public Stage {
@@ -124,7 +87,7 @@ public:
 
         Vector q{Index32(n), 0.0};
         const auto t0 = std::chrono::steady_clock::now();
-        const math::pcg::State st = solve(A, b, q);
+        const math::pcg::State st = solvePoisson(A, b, q, mScene.solver);
         ctx.diag.pressureSolveSeconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         ctx.diag.pressureUnknowns = n;
@@ -148,103 +111,29 @@ public:
     }
 
 private:
+    /// The liquid's faces: solid faces are Neumann at rest, liquid neighbours unknowns, open
+    /// sides Dirichlet one cell out, air ghost-fluid Dirichlet at theta.
+    struct LiquidFaces {
+        FluidBoundary fb;
+        tree::ValueAccessor<const Vec3fTree> vel;
+        FaceTerm face(const Coord& c, const Coord& nb, const Coord& faceVoxel, int a)
+        {
+            if (fb.isSolidFace(faceVoxel, a)) return {};
+            const double u = vel.getValue(faceVoxel)[a];
+            if (fb.isLiquid(nb)) return {FaceTerm::Unknown, 1.0, u};
+            if (fb.isOpenOutside(nb)) return {FaceTerm::Dirichlet, 1.0, u};
+            return {FaceTerm::Dirichlet, 1.0 / ghostTheta(fb.phi(c), fb.phi(nb)), u};
+        }
+        double rhs(const Coord&, double flux) const { return -flux; }
+    };
+
     void assemble(const SimState& s, const IndexTree& index, Matrix& A, Vector& b,
                   std::vector<uint8_t>& dirichlet) const
     {
-        tree::LeafManager<const IndexTree> leaves(index);
-        leaves.foreach([&](const IndexTree::LeafNodeType& leaf, size_t) {
-            FluidBoundary fb(s, mScene);
-            tree::ValueAccessor<const IndexTree> idx(index);
-            tree::ValueAccessor<const Vec3fTree> vel(s.velocity->tree());
-            for (auto it = leaf.cbeginValueOn(); it; ++it) {
-                const Coord c = it.getCoord();
-                const Index32 r = Index32(*it);
-                Matrix::RowEditor row = A.getRowEditor(r);
-                row.clear();
-                double diag = 0, div = 0;
-                const float phiC = fb.phi(c);
-                for (int a = 0; a < 3; ++a) {
-                    for (int side = -1; side <= 1; side += 2) {
-                        Coord nb = c;
-                        nb[a] += side;
-                        const Coord faceVoxel = side < 0 ? c : nb;
-                        if (fb.isSolidFace(faceVoxel, a)) continue; // Neumann, solid at rest
-                        div += side * double(vel.getValue(faceVoxel)[a]);
-                        if (fb.isLiquid(nb)) {
-                            row.setValue(Index32(idx.getValue(nb)), -1.0);
-                            diag += 1.0;
-                        } else if (fb.isOpenOutside(nb)) {
-                            diag += 1.0;
-                            dirichlet[r] = 1;
-                        } else {
-                            diag += 1.0 / ghostTheta(phiC, fb.phi(nb));
-                            dirichlet[r] = 1;
-                        }
-                    }
-                }
-                if (diag == 0) diag = 1.0; // a cell sealed on every side: q = 0
-                row.setValue(r, diag);
-                b[r] = -div;
-            }
+        assemblePoisson(index, A, b, dirichlet, [&] {
+            return LiquidFaces{FluidBoundary(s, mScene),
+                               tree::ValueAccessor<const Vec3fTree>(s.velocity->tree())};
         });
-    }
-
-    math::pcg::State solve(const Matrix& A, const Vector& b, Vector& q) const
-    {
-        math::pcg::State term = math::pcg::terminationDefaults<double>();
-        term.iterations = mScene.solver.pressureMaxIterations;
-        term.relativeError = mScene.solver.pressureTolerance;
-        term.absoluteError = 1e-12;
-        std::unique_ptr<math::pcg::Preconditioner<double>> precond;
-        if (mScene.solver.preconditioner == SolverSpec::Preconditioner::IncompleteCholesky) {
-            precond = std::make_unique<math::pcg::IncompleteCholeskyPreconditioner<Matrix>>(A);
-            if (!precond->isValid()) precond.reset();
-        }
-        if (!precond) precond = std::make_unique<math::pcg::JacobiPreconditioner<Matrix>>(A);
-        util::NullInterrupter interrupter;
-        math::pcg::State st = math::pcg::solve(A, b, q, *precond, interrupter, term);
-        // pcg::solve gives up as soon as the residual doubles from its minimum, which happens on
-        // ill-conditioned but perfectly solvable systems (a pinned closed tank, Jacobi on ghost
-        // fluid). Continue from its iterate with the same matrix and preconditioner.
-        if (!st.success && st.iterations < term.iterations && q.isFinite())
-            st = continueSolve(A, b, q, *precond, term, st.iterations);
-        return st;
-    }
-
-    /// Plain preconditioned CG from the current @a q, stopping only on convergence or the
-    /// iteration cap (relative residual measured as in pcg::solve: |r|_inf / |b|_inf).
-    static math::pcg::State continueSolve(const Matrix& A, const Vector& b, Vector& q,
-                                          math::pcg::Preconditioner<double>& M,
-                                          const math::pcg::State& term, int used)
-    {
-        namespace pi = math::pcg::internal;
-        const Index32 n = A.numRows();
-        const double bNorm = b.infNorm() > 0 ? b.infNorm() : 1.0;
-        Vector r(n), z(n), p(n), Ap(n);
-        pi::computeResidual(A, q, b, r);
-        M.apply(r, z);
-        p = z;
-        double rz = r.dot(z);
-        math::pcg::State st;
-        st.iterations = used;
-        for (; st.iterations < term.iterations; ++st.iterations) {
-            st.absoluteError = r.infNorm();
-            st.relativeError = st.absoluteError / bNorm;
-            if (st.relativeError <= term.relativeError || st.absoluteError <= term.absoluteError)
-                break;
-            A.vectorMultiply(p, Ap);
-            const double alpha = rz / p.dot(Ap);
-            pi::axpy(alpha, p, q, q);
-            pi::axpy(-alpha, Ap, r, r);
-            M.apply(r, z);
-            const double rzNew = r.dot(z);
-            pi::axpy(rzNew / rz, p, z, p);
-            rz = rzNew;
-        }
-        st.absoluteError = r.infNorm();
-        st.relativeError = st.absoluteError / bNorm;
-        st.success = st.relativeError <= term.relativeError || st.absoluteError <= term.absoluteError;
-        return st;
     }
 
     void applyPressureGradient(SimState& s, const IndexTree& index, const Vector& q) const

@@ -9,6 +9,7 @@
 #include <spindrift/Simulation.h>
 
 #include <memory>
+#include <vector>
 
 namespace spindrift {
 
@@ -32,5 +33,7 @@ std::unique_ptr<Stage> makeProjectStage(const Scene& scene);
 std::unique_ptr<Stage> makeExtrapolateStage(const Scene& scene);
 std::unique_ptr<Stage> makeAdvectParticlesStage(const Scene& scene);
 std::unique_ptr<Stage> makeCorrectLevelSetStage(const Scene& scene);
+/// sphMove, sphWeights, sphRasterise, sphSolve, sphGather (stages/Sph.cpp).
+std::vector<std::unique_ptr<Stage>> makeSphStages(const Scene& scene);
 
 } // namespace spindrift

@@ -1,0 +1,113 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Poisson.cpp
+/// @brief The shared pressure solve (see Poisson.h).
+#include "core/Poisson.h"
+
+#include <openvdb/util/NullInterrupter.h>
+
+#include <deque>
+#include <memory>
+
+namespace spindrift {
+
+using namespace openvdb;
+using Matrix = PoissonMatrix;
+using Vector = PoissonVector;
+
+namespace {
+
+/// Plain preconditioned CG from the current @a q, stopping only on convergence or the
+/// iteration cap (relative residual measured as in pcg::solve: |r|_inf / |b|_inf).
+math::pcg::State continueSolve(const Matrix& A, const Vector& b, Vector& q,
+                                math::pcg::Preconditioner<double>& M,
+                                const math::pcg::State& term, int used)
+{
+    namespace pi = math::pcg::internal;
+    const Index32 n = A.numRows();
+    const double bNorm = b.infNorm() > 0 ? b.infNorm() : 1.0;
+    Vector r(n), z(n), p(n), Ap(n);
+    pi::computeResidual(A, q, b, r);
+    M.apply(r, z);
+    p = z;
+    double rz = r.dot(z);
+    math::pcg::State st;
+    st.iterations = used;
+    for (; st.iterations < term.iterations; ++st.iterations) {
+        st.absoluteError = r.infNorm();
+        st.relativeError = st.absoluteError / bNorm;
+        if (st.relativeError <= term.relativeError || st.absoluteError <= term.absoluteError)
+            break;
+        A.vectorMultiply(p, Ap);
+        const double alpha = rz / p.dot(Ap);
+        pi::axpy(alpha, p, q, q);
+        pi::axpy(-alpha, Ap, r, r);
+        M.apply(r, z);
+        const double rzNew = r.dot(z);
+        pi::axpy(rzNew / rz, p, z, p);
+        rz = rzNew;
+    }
+    st.absoluteError = r.infNorm();
+    st.relativeError = st.absoluteError / bNorm;
+    st.success = st.relativeError <= term.relativeError || st.absoluteError <= term.absoluteError;
+    return st;
+}
+
+} // namespace
+
+void fixNeumannBodies(Matrix& A, Vector& b, const std::vector<uint8_t>& dirichlet)
+{
+    const Index32 n = A.numRows();
+    std::vector<int32_t> label(n, -1);
+    std::vector<Index32> body;
+    std::deque<Index32> queue;
+    for (Index32 seed = 0; seed < n; ++seed) {
+        if (label[seed] >= 0) continue;
+        body.clear();
+        bool open = false;
+        label[seed] = 1;
+        queue.push_back(seed);
+        while (!queue.empty()) {
+            const Index32 r = queue.front();
+            queue.pop_front();
+            body.push_back(r);
+            open = open || dirichlet[r];
+            const auto row = A.getConstRow(r);
+            for (auto it = row.cbegin(); it; ++it)
+                if (label[it.column()] < 0) {
+                    label[it.column()] = 1;
+                    queue.push_back(it.column());
+                }
+        }
+        if (open) continue;
+        double mean = 0;
+        for (Index32 r : body) mean += b[r];
+        mean /= double(body.size());
+        for (Index32 r : body) b[r] -= mean;
+        A.setValue(body.front(), body.front(), A.getValue(body.front(), body.front()) + 1.0);
+    }
+}
+
+math::pcg::State solvePoisson(const Matrix& A, const Vector& b, Vector& q,
+                              const SolverSpec& solver)
+{
+    math::pcg::State term = math::pcg::terminationDefaults<double>();
+    term.iterations = solver.pressureMaxIterations;
+    term.relativeError = solver.pressureTolerance;
+    term.absoluteError = 1e-12;
+    std::unique_ptr<math::pcg::Preconditioner<double>> precond;
+    if (solver.preconditioner == SolverSpec::Preconditioner::IncompleteCholesky) {
+        precond = std::make_unique<math::pcg::IncompleteCholeskyPreconditioner<Matrix>>(A);
+        if (!precond->isValid()) precond.reset();
+    }
+    if (!precond) precond = std::make_unique<math::pcg::JacobiPreconditioner<Matrix>>(A);
+    util::NullInterrupter interrupter;
+    math::pcg::State st = math::pcg::solve(A, b, q, *precond, interrupter, term);
+    // pcg::solve gives up as soon as the residual doubles from its minimum, which happens on
+    // ill-conditioned but perfectly solvable systems (a pinned closed tank, Jacobi on ghost
+    // fluid). Continue from its iterate with the same matrix and preconditioner.
+    if (!st.success && st.iterations < term.iterations && q.isFinite())
+        st = continueSolve(A, b, q, *precond, term, st.iterations);
+    return st;
+}
+
+} // namespace spindrift

@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Sph.h
+/// @brief The diffuse SPH solver of Losasso et al. 2008 (sections III-IV; the authors' practice
+/// in reference/method.md section 3), as functions over the SimState, one per stage:
+/// move -> weights -> rasterise -> solve -> gather. Private to the library.
+#pragma once
+
+#include <spindrift/Simulation.h>
+
+#include "sph/SphKernel.h"
+
+#include <functional>
+#include <memory>
+
+namespace spindrift::sph {
+
+/// The target density factor Phi_T(x, t) (spray.target_density).
+class TargetDensity {
+public:
+    /// Loads a mask grid if the spec names one; throws InputError naming the key and file.
+    explicit TargetDensity(const TargetDensitySpec& spec);
+    ~TargetDensity();
+    /// Whether the factor varies in space (a grid): then factorAt needs a world position.
+    bool spatial() const { return bool(mGrid); }
+    double factorAt(double time) const;
+    /// One per thread: samples the grid (or returns the time factor).
+    std::function<double(const openvdb::Vec3d& world)> sampler(double time) const;
+
+private:
+    TargetDensitySpec mSpec;
+    openvdb::FloatGrid::ConstPtr mGrid;
+};
+
+/// Everything the SPH stages read from the scene, resolved once.
+struct Settings {
+    double nTarget = 8;    ///< n_t: particles per cell at the target density
+    double nBallistic = 0; ///< n_b
+    double dtau = 0.25;
+    double radius = 1.5;   ///< kernel radius (cells)
+    bool densityTargeting = false, expansionOnly = false, variableDensity = false;
+    double flipRatio = 1.0;
+    double expansion = 0.0; ///< kappa (1/s), spray.divergence_expansion
+    double picSpread = 0.0; ///< spray.pic_variance_speed (m/s); 0 = global blend only
+    openvdb::Vec3f gravity{0.0f};
+    bool wall[6] = {false, false, false, false, false, false}; ///< domain sides that are walls
+    openvdb::Coord cells{0};                                   ///< domain cells per axis
+    std::shared_ptr<const TargetDensity> target;
+    static Settings fromScene(const Scene& scene);
+};
+
+/// What the stages of one substep pass to each other (particle-aligned scratch).
+struct Workspace {
+    SphParticleView view;
+    LeafPlan plan;
+    std::vector<float> cellNorm, faceNorm; ///< C_p and F_p
+    std::vector<openvdb::Vec3f> startVelocity; ///< v^n, for the trapezoidal position update
+};
+
+/// Move SPH particles by dt v^n, apply body forces (v += dt g), keep them off walls and out of
+/// colliders, delete those that leave through open sides, emit from sources; sort by leaf.
+void move(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, double dt);
+/// Seed the scene's `spray.initial` particles.
+void seedInitial(SimState& s, const Scene& scene);
+
+/// Per-particle normalisation and the grids W (cells) and Phi (faces).
+void computeWeights(SimState& s, const Settings& st, Workspace& ws);
+/// Particle velocities onto faces: u bar = sum F k v / Phi (s.sph.rasterised).
+void rasterise(SimState& s, const Settings& st, Workspace& ws);
+/// Unknown cells, divergence targets, the Poisson solve; writes s.sph.velocity.
+void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
+           SubstepDiagnostics& diag);
+/// FLIP update with slip, the PIC blend, then the trapezoidal position correction.
+void gather(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, double dt);
+
+/// Keep particle @a i at least its collision distance off walls and out of the collider;
+/// removes the inward velocity. Returns false if the particle left through an open side.
+bool applyBoundaries(SimState& s, const Scene& scene, size_t i);
+
+/// Liquid volume one SPH particle stands for (m^3): dx^3 / n_t.
+double particleVolume(const SimState& s, const Scene& scene);
+
+} // namespace spindrift::sph

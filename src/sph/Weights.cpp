@@ -1,0 +1,200 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Weights.cpp
+/// @brief Kernel weights (method.md 3.1-3.3): each particle normalised separately over cell
+/// centres (C_p) and over the faces of all axes (F_p), so it deposits exactly 1 on each; W
+/// counts particles per cell. Faces get Phi = sum F_p k and u bar = sum F_p k v / Phi.
+///
+/// At walls the kernel's share that falls on cells beyond the wall is given to their mirror
+/// images inside (the wall as a mirror of the particles next to it, method.md 3.2's stand-in done
+/// exactly): a particle resting on the floor then counts fully, and a column at its target
+/// density is at its target down to the floor, instead of reading half-empty there and
+/// compacting under gravity.
+#include "sph/Sph.h"
+
+#include "core/Fields.h"
+
+#include <openvdb/tree/LeafNode.h>
+
+namespace spindrift::sph {
+
+using namespace openvdb;
+
+namespace {
+
+using FloatLeaf = FloatTree::LeafNodeType;
+using VecLeaf = Vec3fTree::LeafNodeType;
+
+/// Calls f(ijk, k) for each cell centre within the kernel of @a x (index space).
+template<typename F>
+void forCells(const Kernel& K, const Vec3f& x, F&& f)
+{
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) K.range(x[a], 0.0f, lo[a], hi[a]);
+    for (int i = lo[0]; i <= hi[0]; ++i)
+        for (int j = lo[1]; j <= hi[1]; ++j)
+            for (int k = lo[2]; k <= hi[2]; ++k) {
+                const float w = K(Vec3f(float(i), float(j), float(k)) - x);
+                if (w > 0) f(Coord(i, j, k), w);
+            }
+}
+
+/// Calls f(ijk, k) for each face of @a axis (stored in voxel ijk at ijk - e_axis / 2) within
+/// the kernel of @a x.
+template<typename F>
+void forFaces(const Kernel& K, const Vec3f& x, int axis, F&& f)
+{
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) K.range(x[a], a == axis ? -0.5f : 0.0f, lo[a], hi[a]);
+    for (int i = lo[0]; i <= hi[0]; ++i)
+        for (int j = lo[1]; j <= hi[1]; ++j)
+            for (int k = lo[2]; k <= hi[2]; ++k) {
+                Vec3f p{float(i), float(j), float(k)};
+                p[axis] -= 0.5f;
+                const float w = K(p - x);
+                if (w > 0) f(Coord(i, j, k), w);
+            }
+}
+
+template<typename GridT>
+typename GridT::Ptr emptyGrid(const SimState& s, const char* name,
+                              const typename GridT::ValueType& background)
+{
+    typename GridT::Ptr g = GridT::create(background);
+    g->setTransform(s.xform->copy());
+    g->setName(name);
+    return g;
+}
+
+template<typename TreeT>
+void addLeaves(TreeT& tree, std::vector<typename TreeT::LeafNodeType*>& leaves)
+{
+    for (auto* leaf : leaves) {
+        if (!leaf) continue;
+        if (leaf->isEmpty()) delete leaf;
+        else tree.addLeaf(leaf);
+    }
+}
+
+/// The cell that receives the weight meant for @a c: its mirror image across any wall it lies
+/// beyond (cell -1 - i below the low side, 2n - 1 - i above the high side).
+Coord mirrored(const Settings& st, Coord c)
+{
+    for (int a = 0; a < 3; ++a) {
+        if (c[a] < 0 && st.wall[2 * a]) c[a] = -1 - c[a];
+        else if (c[a] >= st.cells[a] && st.wall[2 * a + 1]) c[a] = 2 * st.cells[a] - 1 - c[a];
+    }
+    return c;
+}
+
+} // namespace
+
+void computeWeights(SimState& s, const Settings& st, Workspace& ws)
+{
+    const ParticleSet& p = s.particles;
+    const Kernel K(st.radius);
+    ws.view = makeView(p, *s.xform);
+    ws.plan = planLeaves(p, ws.view);
+    ws.cellNorm.assign(p.size(), 0.0f);
+    ws.faceNorm.assign(p.size(), 0.0f);
+    tbb::parallel_for(size_t(0), p.size(), [&](size_t i) {
+        if (!ws.view.active[i]) return;
+        const Vec3f& x = ws.view.xi[i];
+        double cells = 0, faces = 0;
+        forCells(K, x, [&](const Coord&, float w) { cells += w; });
+        for (int a = 0; a < 3; ++a) forFaces(K, x, a, [&](const Coord&, float w) { faces += w; });
+        ws.cellNorm[i] = cells > 0 ? float(1.0 / cells) : 0.0f;
+        ws.faceNorm[i] = faces > 0 ? float(1.0 / faces) : 0.0f;
+    });
+
+    const size_t nLeaves = ws.plan.origins.size();
+    std::vector<FloatLeaf*> wLeaves(nLeaves, nullptr);
+    std::vector<VecLeaf*> fLeaves(nLeaves, nullptr);
+    const float reach = K.r + 0.5f;
+    forEachPlannedLeaf(p, ws.view, ws.plan, reach, [&](size_t k, const Coord& o, auto&& visit) {
+        auto* w = new FloatLeaf(o, 0.0f);
+        auto* f = new VecLeaf(o, Vec3f(0.0f));
+        const CoordBBox box(o, o.offsetBy(kLeafDim - 1));
+        visit([&](size_t i) {
+            const Vec3f& x = ws.view.xi[i];
+            const float C = ws.cellNorm[i], F = ws.faceNorm[i];
+            forCells(K, x, [&](const Coord& cell, float kw) {
+                const Coord c = mirrored(st, cell);
+                if (!box.isInside(c)) return;
+                const Index n = FloatLeaf::coordToOffset(c);
+                w->setValueOn(n, w->getValue(n) + C * kw);
+            });
+            for (int a = 0; a < 3; ++a)
+                forFaces(K, x, a, [&](const Coord& c, float kw) {
+                    if (!box.isInside(c)) return;
+                    const Index n = VecLeaf::coordToOffset(c);
+                    Vec3f v = f->getValue(n);
+                    v[a] += F * kw;
+                    f->setValueOn(n, v);
+                });
+        });
+        wLeaves[k] = w;
+        fLeaves[k] = f;
+    });
+    s.sph.weight = emptyGrid<FloatGrid>(s, "sph_weight", 0.0f);
+    s.sph.faceWeight = emptyGrid<Vec3fGrid>(s, "sph_face_weight", Vec3f(0.0f));
+    s.sph.faceWeight->setGridClass(GRID_STAGGERED);
+    addLeaves(s.sph.weight->tree(), wLeaves);
+    addLeaves(s.sph.faceWeight->tree(), fLeaves);
+}
+
+void rasterise(SimState& s, const Settings& st, Workspace& ws)
+{
+    const ParticleSet& p = s.particles;
+    const Kernel K(st.radius);
+    const size_t nLeaves = ws.plan.origins.size();
+    std::vector<VecLeaf*> uLeaves(nLeaves, nullptr), sLeaves(nLeaves, nullptr);
+    const bool spread = st.picSpread > 0;
+    const Vec3fTree& phiTree = s.sph.faceWeight->tree();
+    forEachPlannedLeaf(p, ws.view, ws.plan, K.r + 0.5f, [&](size_t k, const Coord& o, auto&& visit) {
+        const VecLeaf* phi = phiTree.probeConstLeaf(o);
+        if (!phi) return;
+        auto* u = new VecLeaf(o, Vec3f(0.0f));
+        VecLeaf* sq = spread ? new VecLeaf(o, Vec3f(0.0f)) : nullptr;
+        const CoordBBox box(o, o.offsetBy(kLeafDim - 1));
+        visit([&](size_t i) {
+            const Vec3f& x = ws.view.xi[i];
+            const Vec3f& v = p.velocity[i];
+            const float F = ws.faceNorm[i];
+            for (int a = 0; a < 3; ++a)
+                forFaces(K, x, a, [&](const Coord& c, float kw) {
+                    if (!box.isInside(c)) return;
+                    const Index n = VecLeaf::coordToOffset(c);
+                    Vec3f m = u->getValue(n);
+                    m[a] += F * kw * v[a];
+                    u->setValueOn(n, m);
+                    if (sq) {
+                        Vec3f m2 = sq->getValue(n);
+                        m2[a] += F * kw * v[a] * v[a];
+                        sq->setValueOn(n, m2);
+                    }
+                });
+        });
+        for (auto it = u->beginValueOn(); it; ++it) {
+            const Vec3f w = phi->getValue(it.pos());
+            Vec3f m = *it, m2 = sq ? sq->getValue(it.pos()) : Vec3f(0.0f);
+            for (int a = 0; a < 3; ++a) {
+                m[a] = w[a] > 0 ? m[a] / w[a] : 0.0f;
+                m2[a] = w[a] > 0 ? std::max(0.0f, m2[a] / w[a] - m[a] * m[a]) : 0.0f;
+            }
+            it.setValue(m);
+            if (sq) sq->setValueOnly(it.pos(), m2);
+        }
+        uLeaves[k] = u;
+        sLeaves[k] = sq;
+    });
+    s.sph.rasterised = emptyGrid<Vec3fGrid>(s, "sph_rasterised", Vec3f(0.0f));
+    s.sph.rasterised->setGridClass(GRID_STAGGERED);
+    addLeaves(s.sph.rasterised->tree(), uLeaves);
+    s.sph.spread.reset();
+    if (spread) {
+        s.sph.spread = emptyGrid<Vec3fGrid>(s, "sph_spread", Vec3f(0.0f));
+        addLeaves(s.sph.spread->tree(), sLeaves);
+    }
+}
+
+} // namespace spindrift::sph
