@@ -4,9 +4,13 @@
 /// without spray builds none of it.
 #include "TestUtil.h"
 
+#include <spindrift/Cache.h>
 #include <spindrift/Simulation.h>
 
 #include "sph/Sph.h"
+
+#include <openvdb/points/PointCount.h>
+#include <openvdb/points/PointDataGrid.h>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -423,4 +427,82 @@ TEST(SphScenes, FigureScenesLoadTheirAssetsAndRunAFrame)
     auto at = mask.sampler(0.0);
     EXPECT_NEAR(at({0.145, 0.25, 0.05}), 5.0, 1e-6);
     EXPECT_NEAR(at({0.55, 0.6, 0.05}), 1.0, 1e-6);
+}
+
+TEST(SphSeeding, SphereHoldsItsVolumeTimesParticlesPerCell)
+{
+    // A sphere of radius 0.137 m (an odd number of cells) at 8 per cell: the count is its volume
+    // in cells times 8, within 2 % (the staircase of cell strata around its surface).
+    const Scene scene = parseScene(sphScene(R"("initial": [ { "type": "sphere",
+        "center": [0.5123, 0.4871, 0.5], "radius": 0.137, "particles_per_cell": 8 } ])"), "/");
+    const SimState s = makeInitialState(scene);
+    const double cells = 4.0 / 3.0 * M_PI * std::pow(0.137, 3) / std::pow(0.05, 3);
+    EXPECT_NEAR(double(s.particles.size()), 8 * cells, 0.02 * 8 * cells);
+    for (size_t i = 0; i < s.particles.size(); ++i)
+        ASSERT_LE((openvdb::Vec3d(s.particles.position[i]) - openvdb::Vec3d(0.5123, 0.4871, 0.5)).length(),
+                  0.137 + 1e-6);
+}
+
+TEST(SphTarget, KeyframesInterpolateLinearlyAndHoldBeyondTheEnds)
+{
+    TargetDensitySpec spec;
+    spec.type = TargetDensitySpec::Type::Keyframes;
+    spec.keys = {{0.5, 1.0}, {1.5, 3.0}, {2.0, 0.5}};
+    const sph::TargetDensity t(spec);
+    EXPECT_DOUBLE_EQ(t.factorAt(0.0), 1.0);
+    EXPECT_DOUBLE_EQ(t.factorAt(1.0), 2.0);
+    EXPECT_DOUBLE_EQ(t.factorAt(1.75), 1.75);
+    EXPECT_DOUBLE_EQ(t.factorAt(9.0), 0.5);
+}
+
+TEST(SphBoundaries, ParticlesLandOnAColliderAndLeaveThroughAnOpenTop)
+{
+    // A block falls onto a box collider (its top at 0.2537 m, an odd fraction of a cell); a
+    // second block is shot up through the open top. After 1 s: no particle inside the collider
+    // or below the floor, and none of the upward block left in the domain.
+    const Scene scene = parseScene(R"({ "name": "sphcol",
+        "domain": { "min": [0,0,0], "max": [1,1,0.5], "voxel_size": 0.05 },
+        "time": { "fps": 24, "frames": 24 },
+        "particle_level_set": { "enabled": false },
+        "colliders": [ { "type": "box", "min": [0.2, -0.1, -0.1], "max": [0.8, 0.2537, 0.6] } ],
+        "spray": { "coupling": "sph_only", "initial": [
+            { "type": "box", "min": [0.3,0.5,0.1], "max": [0.6,0.7,0.4], "particles_per_cell": 8 },
+            { "type": "points", "positions": [[0.1,0.8,0.25], [0.12,0.82,0.25], [0.9,0.85,0.2]],
+              "velocity": [0, 12, 0] } ] } })",
+                                   "/");
+    Simulation sim(scene);
+    const size_t start = sim.state().particles.size();
+    for (int f = 0; f < scene.time.frames; ++f) sim.advanceFrame();
+    const ParticleSet& p = sim.state().particles;
+    EXPECT_EQ(p.size() + 3, start); // the three shot upward are gone, none of the block
+    for (size_t i = 0; i < p.size(); ++i) {
+        const openvdb::Vec3f& x = p.position[i];
+        const bool overBox = x.x() > 0.2f && x.x() < 0.8f;
+        if (overBox) EXPECT_GE(x.y(), 0.2537f - 1e-4f) << "particle " << p.id[i] << " in the collider";
+        EXPECT_GE(x.y(), 0.0f);
+    }
+}
+
+TEST(SphCache, FrameCarriesSprayPointsAndTheTargetedDensity)
+{
+    test::TempDir dir("sphcache");
+    Scene scene = parseScene(sphScene(R"("initial": [ { "type": "box", "min": [0.3,0.3,0.3],
+        "max": [0.7,0.7,0.7], "particles_per_cell": 8 } ])", R"({ "gravity": [0, 0, 0] })", 
+        R"("min": [0,0,0], "max": [1,1,1], "voxel_size": 0.05)", 1), "/");
+    scene.output.channels = {"spray", "sph_density"};
+    Simulation sim(scene);
+    sim.advanceFrame();
+    writeFrame(scene, sim.state(), dir.path.string());
+    openvdb::io::File file(framePath(dir.path.string(), scene.name, 1));
+    file.open();
+    auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("sph_density"));
+    ASSERT_TRUE(density);
+    EXPECT_EQ(density->getGridClass(), openvdb::GRID_FOG_VOLUME);
+    // W / n_t is 1 in the block's core (8 per cell at a target of 8).
+    EXPECT_NEAR(density->getConstAccessor().getValue(density->transform().worldToIndexCellCentered(
+                    openvdb::Vec3d(0.5, 0.5, 0.5))),
+                1.0, 0.02);
+    auto points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("spray"));
+    ASSERT_TRUE(points);
+    EXPECT_EQ(openvdb::points::pointCount(points->tree()), sim.state().particles.size());
 }

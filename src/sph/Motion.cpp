@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <random>
 
 namespace spindrift::sph {
@@ -262,8 +263,23 @@ void seedInitial(SimState& s, const Scene& scene)
             }
             continue;
         }
-        FloatGrid::Ptr ls = shapeToLevelSet(spec.shape, *s.xform, 2.0f);
-        FloatGrid::ConstAccessor acc = ls->getConstAccessor();
+        // Boxes and spheres are tested exactly (a trilinear level set would shave a small
+        // sphere's radius by its curvature); a VDB shape by its level set resampled here.
+        FloatGrid::Ptr ls;
+        if (spec.type == SphShapeSpec::Type::Vdb) ls = shapeToLevelSet(spec.shape, *s.xform, 2.0f);
+        std::optional<FloatGrid::ConstAccessor> acc;
+        if (ls) acc.emplace(ls->getConstAccessor());
+        const ShapeSpec& sh = spec.shape;
+        auto inside = [&](const Vec3d& xi, const Vec3d& w) {
+            switch (spec.type) {
+            case SphShapeSpec::Type::Box:
+                return w.x() >= sh.min[0] && w.y() >= sh.min[1] && w.z() >= sh.min[2] &&
+                       w.x() < sh.max[0] && w.y() < sh.max[1] && w.z() < sh.max[2];
+            case SphShapeSpec::Type::Sphere:
+                return (w - Vec3d(sh.center[0], sh.center[1], sh.center[2])).length() < sh.radius;
+            default: return tools::BoxSampler::sample(*acc, xi) < 0;
+            }
+        };
         BBoxd b = worldBounds(spec, ls.get());
         b.min() = maxComponent(b.min(), domain.min());
         b.max() = minComponent(b.max(), domain.max());
@@ -297,7 +313,7 @@ void seedInitial(SimState& s, const Scene& scene)
                         const Vec3d xi = c.asVec3d() + o;
                         const Vec3d w = s.xform->indexToWorld(xi);
                         if (!domain.isInside(w)) continue;
-                        if (tools::BoxSampler::sample(acc, xi) >= 0) continue;
+                        if (!inside(xi, w)) continue;
                         s.particles.add(Vec3f(w), vel, r, ParticleKind::Spray);
                     }
                 }
