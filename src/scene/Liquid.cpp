@@ -26,12 +26,9 @@ const ShapeKeys kShapeKeys[] = {
 ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& baseDir,
                      const std::vector<std::string>& extraKeys)
 {
-    if (!j.is_object()) failValue(path, "expected an object", j);
     ShapeSpec s;
     s.jsonPath = path;
-    const Json* type = find(j, "type");
-    if (!type) fail(path, "missing key \"type\" (" + oneOf(namesOf(kShapeTypeNames)) + ")");
-    s.type = toEnum(child(path, "type"), *type, kShapeTypeNames);
+    s.type = getShapeType(path, j, kShapeTypeNames);
 
     const ShapeKeys& keys =
         *std::find_if(std::begin(kShapeKeys), std::end(kShapeKeys),

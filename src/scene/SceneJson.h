@@ -151,6 +151,16 @@ E toEnum(const std::string& path, const Json& v, const Named<E> (&table)[N])
     failValue(path, oneOf(namesOf(table)), v);
 }
 
+/// The enum value of @a j's required "type" key (@a j must be an object), for lists of shapes.
+template<typename E, std::size_t N>
+E getShapeType(const std::string& path, const Json& j, const Named<E> (&table)[N])
+{
+    if (!j.is_object()) failValue(path, "expected an object", j);
+    const Json* type = find(j, "type");
+    if (!type) fail(path, "missing key \"type\" (" + oneOf(namesOf(table)) + ")");
+    return toEnum(child(path, "type"), *type, table);
+}
+
 template<typename E, std::size_t N>
 E getEnum(const std::string& path, const Json& obj, const std::string& key, E def,
           const Named<E> (&table)[N])

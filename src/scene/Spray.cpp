@@ -14,14 +14,11 @@ namespace {
 SphShapeSpec parseSphShape(const std::string& path, const Json& j, const fs::path& baseDir,
                            bool source)
 {
-    if (!j.is_object()) failValue(path, "expected an object", j);
     SphShapeSpec s;
     s.jsonPath = path;
-    const Json* type = find(j, "type");
-    if (!type) fail(path, "missing key \"type\" (" + oneOf(namesOf(kSphShapeNames)) + ")");
-    s.type = toEnum(child(path, "type"), *type, kSphShapeNames);
+    s.type = getShapeType(path, j, kSphShapeNames);
     if (source && (s.type == SphShapeSpec::Type::Points || s.type == SphShapeSpec::Type::Vdb))
-        failValue(child(path, "type"), "a source is a \"box\" or a \"sphere\"", *type);
+        failValue(child(path, "type"), "a source is a \"box\" or a \"sphere\"", j["type"]);
 
     if (s.type == SphShapeSpec::Type::Points) {
         checkUnknownKeys(j, path, {"type", "positions", "velocity"});
