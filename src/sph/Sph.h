@@ -62,9 +62,10 @@ void move(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, do
 /// Seed the scene's `spray.initial` particles.
 void seedInitial(SimState& s, const Scene& scene);
 
-/// Per-particle normalisation and the grids W (cells) and Phi (faces).
+/// Per-particle normalisation and the grids W (cells), Phi (faces) and, in the same pass, the
+/// faces' momentum sums sum F k v (s.sph.rasterised, divided by Phi in `rasterise`).
 void computeWeights(SimState& s, const Settings& st, Workspace& ws);
-/// Particle velocities onto faces: u bar = sum F k v / Phi (s.sph.rasterised).
+/// Particle velocities onto faces: u bar = sum F k v / Phi (s.sph.rasterised, in place).
 void rasterise(SimState& s, const Settings& st, Workspace& ws);
 /// Unknown cells, divergence targets, the Poisson solve; writes s.sph.velocity.
 void solve(SimState& s, const Scene& scene, const Settings& st, double dt,

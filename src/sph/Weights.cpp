@@ -13,7 +13,10 @@
 
 #include "core/Fields.h"
 
+#include <openvdb/tree/LeafManager.h>
 #include <openvdb/tree/LeafNode.h>
+
+#include <algorithm>
 
 namespace spindrift::sph {
 
@@ -39,12 +42,18 @@ void forCells(const Kernel& K, const Vec3f& x, F&& f)
 }
 
 /// Calls f(ijk, k) for each face of @a axis (stored in voxel ijk at ijk - e_axis / 2) within
-/// the kernel of @a x.
+/// the kernel of @a x, and inside @a clip when given.
 template<typename F>
-void forFaces(const Kernel& K, const Vec3f& x, int axis, F&& f)
+void forFaces(const Kernel& K, const Vec3f& x, int axis, F&& f, const CoordBBox* clip = nullptr)
 {
     int lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) K.range(x[a], a == axis ? -0.5f : 0.0f, lo[a], hi[a]);
+    for (int a = 0; a < 3; ++a) {
+        K.range(x[a], a == axis ? -0.5f : 0.0f, lo[a], hi[a]);
+        if (clip) {
+            lo[a] = std::max(lo[a], clip->min()[a]);
+            hi[a] = std::min(hi[a], clip->max()[a]);
+        }
+    }
     for (int i = lo[0]; i <= hi[0]; ++i)
         for (int j = lo[1]; j <= hi[1]; ++j)
             for (int k = lo[2]; k <= hi[2]; ++k) {
@@ -106,16 +115,23 @@ void computeWeights(SimState& s, const Settings& st, Workspace& ws)
         ws.faceNorm[i] = faces > 0 ? float(1.0 / faces) : 0.0f;
     });
 
+    // One deposit pass per output leaf: W on cells; Phi, the momentum sum F k v (and, for the
+    // variance-gated PIC, F k v^2) on faces. `rasterise` divides by Phi.
     const size_t nLeaves = ws.plan.origins.size();
+    const bool spread = st.picSpread > 0;
     std::vector<FloatLeaf*> wLeaves(nLeaves, nullptr);
-    std::vector<VecLeaf*> fLeaves(nLeaves, nullptr);
+    std::vector<VecLeaf*> fLeaves(nLeaves, nullptr), mLeaves(nLeaves, nullptr),
+        sLeaves(nLeaves, nullptr);
     const float reach = K.r + 0.5f;
     forEachPlannedLeaf(p, ws.view, ws.plan, reach, [&](size_t k, const Coord& o, auto&& visit) {
         auto* w = new FloatLeaf(o, 0.0f);
         auto* f = new VecLeaf(o, Vec3f(0.0f));
+        auto* m = new VecLeaf(o, Vec3f(0.0f));
+        VecLeaf* m2 = spread ? new VecLeaf(o, Vec3f(0.0f)) : nullptr;
         const CoordBBox box(o, o.offsetBy(kLeafDim - 1));
         visit([&](size_t i) {
             const Vec3f& x = ws.view.xi[i];
+            const Vec3f& v = p.velocity[i];
             const float C = ws.cellNorm[i], F = ws.faceNorm[i];
             forCells(K, x, [&](const Coord& cell, float kw) {
                 const Coord c = mirrored(st, cell);
@@ -124,58 +140,55 @@ void computeWeights(SimState& s, const Settings& st, Workspace& ws)
                 w->setValueOn(n, w->getValue(n) + C * kw);
             });
             for (int a = 0; a < 3; ++a)
-                forFaces(K, x, a, [&](const Coord& c, float kw) {
-                    if (!box.isInside(c)) return;
-                    const Index n = VecLeaf::coordToOffset(c);
-                    Vec3f v = f->getValue(n);
-                    v[a] += F * kw;
-                    f->setValueOn(n, v);
-                });
+                forFaces(
+                    K, x, a,
+                    [&](const Coord& c, float kw) {
+                        const Index n = VecLeaf::coordToOffset(c);
+                        const float fk = F * kw;
+                        Vec3f phi = f->getValue(n), mom = m->getValue(n);
+                        phi[a] += fk;
+                        mom[a] += fk * v[a];
+                        f->setValueOn(n, phi);
+                        m->setValueOn(n, mom);
+                        if (m2) {
+                            Vec3f sq = m2->getValue(n);
+                            sq[a] += fk * v[a] * v[a];
+                            m2->setValueOn(n, sq);
+                        }
+                    },
+                    &box);
         });
         wLeaves[k] = w;
         fLeaves[k] = f;
+        mLeaves[k] = m;
+        sLeaves[k] = m2;
     });
     s.sph.weight = emptyGrid<FloatGrid>(s, "sph_weight", 0.0f);
     s.sph.faceWeight = emptyGrid<Vec3fGrid>(s, "sph_face_weight", Vec3f(0.0f));
     s.sph.faceWeight->setGridClass(GRID_STAGGERED);
+    s.sph.rasterised = emptyGrid<Vec3fGrid>(s, "sph_rasterised", Vec3f(0.0f));
+    s.sph.rasterised->setGridClass(GRID_STAGGERED);
     addLeaves(s.sph.weight->tree(), wLeaves);
     addLeaves(s.sph.faceWeight->tree(), fLeaves);
+    addLeaves(s.sph.rasterised->tree(), mLeaves);
+    s.sph.spread.reset();
+    if (spread) {
+        s.sph.spread = emptyGrid<Vec3fGrid>(s, "sph_spread", Vec3f(0.0f));
+        addLeaves(s.sph.spread->tree(), sLeaves);
+    }
 }
 
 void rasterise(SimState& s, const Settings& st, Workspace& ws)
 {
-    const ParticleSet& p = s.particles;
-    const Kernel K(st.radius);
-    const size_t nLeaves = ws.plan.origins.size();
-    std::vector<VecLeaf*> uLeaves(nLeaves, nullptr), sLeaves(nLeaves, nullptr);
-    const bool spread = st.picSpread > 0;
+    // u bar = sum F k v / Phi; the variance sum F k v^2 / Phi - u bar^2 beside it.
+    tree::LeafManager<Vec3fTree> leaves(s.sph.rasterised->tree());
     const Vec3fTree& phiTree = s.sph.faceWeight->tree();
-    forEachPlannedLeaf(p, ws.view, ws.plan, K.r + 0.5f, [&](size_t k, const Coord& o, auto&& visit) {
-        const VecLeaf* phi = phiTree.probeConstLeaf(o);
-        if (!phi) return;
-        auto* u = new VecLeaf(o, Vec3f(0.0f));
-        VecLeaf* sq = spread ? new VecLeaf(o, Vec3f(0.0f)) : nullptr;
-        const CoordBBox box(o, o.offsetBy(kLeafDim - 1));
-        visit([&](size_t i) {
-            const Vec3f& x = ws.view.xi[i];
-            const Vec3f& v = p.velocity[i];
-            const float F = ws.faceNorm[i];
-            for (int a = 0; a < 3; ++a)
-                forFaces(K, x, a, [&](const Coord& c, float kw) {
-                    if (!box.isInside(c)) return;
-                    const Index n = VecLeaf::coordToOffset(c);
-                    Vec3f m = u->getValue(n);
-                    m[a] += F * kw * v[a];
-                    u->setValueOn(n, m);
-                    if (sq) {
-                        Vec3f m2 = sq->getValue(n);
-                        m2[a] += F * kw * v[a] * v[a];
-                        sq->setValueOn(n, m2);
-                    }
-                });
-        });
-        for (auto it = u->beginValueOn(); it; ++it) {
-            const Vec3f w = phi->getValue(it.pos());
+    Vec3fTree* spreadTree = s.sph.spread ? &s.sph.spread->tree() : nullptr;
+    leaves.foreach([&](VecLeaf& u, size_t) {
+        const VecLeaf* phi = phiTree.probeConstLeaf(u.origin());
+        VecLeaf* sq = spreadTree ? spreadTree->probeLeaf(u.origin()) : nullptr;
+        for (auto it = u.beginValueOn(); it; ++it) {
+            const Vec3f w = phi ? phi->getValue(it.pos()) : Vec3f(0.0f);
             Vec3f m = *it, m2 = sq ? sq->getValue(it.pos()) : Vec3f(0.0f);
             for (int a = 0; a < 3; ++a) {
                 m[a] = w[a] > 0 ? m[a] / w[a] : 0.0f;
@@ -184,17 +197,9 @@ void rasterise(SimState& s, const Settings& st, Workspace& ws)
             it.setValue(m);
             if (sq) sq->setValueOnly(it.pos(), m2);
         }
-        uLeaves[k] = u;
-        sLeaves[k] = sq;
     });
-    s.sph.rasterised = emptyGrid<Vec3fGrid>(s, "sph_rasterised", Vec3f(0.0f));
-    s.sph.rasterised->setGridClass(GRID_STAGGERED);
-    addLeaves(s.sph.rasterised->tree(), uLeaves);
-    s.sph.spread.reset();
-    if (spread) {
-        s.sph.spread = emptyGrid<Vec3fGrid>(s, "sph_spread", Vec3f(0.0f));
-        addLeaves(s.sph.spread->tree(), sLeaves);
-    }
+    (void)st;
+    (void)ws;
 }
 
 } // namespace spindrift::sph
