@@ -5,6 +5,7 @@
 #include "TestUtil.h"
 
 #include <spindrift/Cache.h>
+#include <spindrift/Estimate.h>
 #include <spindrift/Simulation.h>
 
 #include "sph/Sph.h"
@@ -505,4 +506,25 @@ TEST(SphCache, FrameCarriesSprayPointsAndTheTargetedDensity)
     auto points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("spray"));
     ASSERT_TRUE(points);
     EXPECT_EQ(openvdb::points::pointCount(points->tree()), sim.state().particles.size());
+}
+
+TEST(SphEstimate, CountsSeededAndEmittedParticlesAndRefusesAHugeSource)
+{
+    // 0.4^3 m at 2 cm and 8 per cell = 64 000 seeded; 1000/s for the first 0.5 s of a 1 s run.
+    Scene scene = parseScene(sphScene(R"("initial": [ { "type": "box", "min": [0,0,0],
+        "max": [0.4,0.4,0.4], "particles_per_cell": 8 } ],
+        "sources": [ { "type": "box", "min": [0.5,0.5,0.5], "max": [0.6,0.6,0.6], "rate": 1000,
+                       "end": 0.5 } ])",
+                                      "", R"("min": [0,0,0], "max": [1,1,1], "voxel_size": 0.02)", 24),
+                             "/");
+    const CellEstimate e = estimateScene(scene);
+    EXPECT_NEAR(e.sphParticles, 64000 + 500, 1.0);
+    // A source of 1e10 particles/s is refused before any work, naming the memory limit.
+    scene.spray.sources[0].rate = 1e10;
+    try {
+        checkLimits(estimateScene(scene), kDefaultMaxCells, 0);
+        FAIL() << "accepted";
+    } catch (const InputError& err) {
+        EXPECT_NE(std::string(err.what()).find("scene: estimated"), std::string::npos) << err.what();
+    }
 }

@@ -3,7 +3,8 @@
 /// @brief Up-front estimate of a scene's active cells and memory, and the limits that refuse it.
 ///
 /// The estimate counts the liquid and its bands, never the domain box (which may be huge and
-/// empty): interior cells from each shape's volume, band cells from its surface area.
+/// empty): interior cells from each shape's volume, band cells from its surface area; and the
+/// SPH particles a scene seeds and emits.
 #pragma once
 
 #include <spindrift/Scene.h>
@@ -17,8 +18,10 @@ struct CellEstimate {
     double bandCells = 0;     ///< level-set and velocity-extrapolation band around it
     double colliderCells = 0; ///< collider narrow band
     double domainCells = 0;   ///< the full box, for information only
+    double sphParticles = 0;  ///< SPH particles at the most: initial ones plus all sources emit
+    double sphCells = 0;      ///< cells their kernels reach (their volume at n_t, doubled)
     double memoryMB = 0;      ///< estimated peak memory
-    double activeCells() const { return liquidCells + bandCells + colliderCells; }
+    double activeCells() const { return liquidCells + bandCells + colliderCells + sphCells; }
 };
 
 /// Estimate @a scene (VDB assets are inspected, not loaded). Throws InputError for bad assets.

@@ -57,6 +57,9 @@ void printEstimate(const Scene& scene, const CellEstimate& e)
                 scene.domain.max[1] - scene.domain.min[1], scene.domain.max[2] - scene.domain.min[2],
                 scene.domain.voxelSize, e.activeCells(), e.liquidCells, e.bandCells,
                 e.colliderCells);
+    if (scene.spray.enabled())
+        std::printf("SPH particles: at most %.0f (their kernels reach about %.0f cells)\n",
+                    e.sphParticles, e.sphCells);
     std::printf("memory estimate: %.0f MB\n", e.memoryMB);
 }
 

@@ -23,6 +23,9 @@ constexpr double kBytesPerLiquidCell = 4 + 12 + 4 + 4 + 84 + 96 + 5 * 8;
 /// Bytes per band cell: phi and velocity plus leaf overhead.
 constexpr double kBytesPerBandCell = 24;
 constexpr double kBandHalfWidth = 4;
+/// Bytes per SPH particle: the store and the SPH grids (50 B measured by `spindrift bench`), the
+/// substep's scratch (33 B), and a margin for the solve's vectors.
+constexpr double kBytesPerSphParticle = 120;
 
 struct VolumeArea {
     double volume = 0, area = 0;
@@ -74,8 +77,25 @@ CellEstimate estimateScene(const Scene& scene)
     double colliderInterior = 0;
     for (const ShapeSpec& s : scene.colliders) accumulate(s, colliderInterior, est.colliderCells);
 
+    if (scene.spray.enabled()) {
+        const double duration = scene.time.frames / scene.time.fps;
+        for (const SphShapeSpec& sp : scene.spray.initial) {
+            if (sp.type == SphShapeSpec::Type::Points) {
+                est.sphParticles += double(sp.positions.size());
+                continue;
+            }
+            double interior = 0, band = 0;
+            accumulate(sp.shape, interior, band);
+            est.sphParticles += interior * sp.particlesPerCell;
+        }
+        for (const SphShapeSpec& sp : scene.spray.sources)
+            est.sphParticles += sp.rate * std::max(0.0, std::min(sp.end, duration) - sp.start);
+        est.sphCells = 2 * est.sphParticles / scene.spray.targetParticlesPerCell;
+    }
+
     est.memoryMB = 1.3 * (est.liquidCells * kBytesPerLiquidCell +
-                          (est.bandCells + est.colliderCells) * kBytesPerBandCell) / 1048576.0 +
+                          (est.bandCells + est.colliderCells) * kBytesPerBandCell +
+                          est.sphParticles * kBytesPerSphParticle) / 1048576.0 +
                    64.0;
     return est;
 }
