@@ -267,28 +267,6 @@ SphBench runSph(int cellsAcross, double scale)
 
 int runBenchmarks(const BenchOptions& options, std::FILE* out)
 {
-    {
-        // Diffuse SPH first: its blocks are the largest allocations of the run.
-        std::fprintf(out, "## Diffuse SPH: one substep, a block at 8 particles per cell (2 cm "
-                          "cells), no grid stages\n\n"
-                          "| particles | tank | particles/s | s/substep | weights s | rasterise s | "
-                          "solve s | gather s | move s | bytes/particle |\n"
-                          "|---|---|---|---|---|---|---|---|---|---|\n");
-        std::vector<std::pair<int, double>> cases{{50, 1.0}, {50, 2.0}};
-        if (!options.quick) cases.push_back({80, 1.0});
-        for (const auto& [n, scale] : cases) {
-            const SphBench r = runSph(n, scale);
-            auto st = [&](const char* k) { return r.stage.count(k) ? r.stage.at(k) : 0.0; };
-            std::fprintf(out, "| %.2fM | %s | %.3g | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n",
-                         double(r.particles) / 1e6, scale > 1 ? "8x volume" : "tight",
-                         double(r.particles) / std::max(1e-9, r.secondsPerSubstep),
-                         r.secondsPerSubstep, st("sphWeights"), st("sphRasterise"),
-                         st("sphSolve"), st("sphGather"), st("sphMove"), r.bytesPerParticle);
-            std::fflush(out);
-        }
-        std::fprintf(out, "\n");
-    }
-
     const int frames = 6;
     std::fprintf(out, "## Dam break (default scene geometry), %d frames at 24 fps, wall time\n\n",
                  frames);
@@ -382,6 +360,29 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
                          st.pressureIterationsTotal, st.pressureSolveSeconds, perIt);
             std::fflush(out);
         }
+    std::fprintf(out, "\n");
+    {
+        // Diffuse SPH last: its blocks are the run's largest allocations, and a child process
+        // spawned after them would report the parent's peak memory as its own.
+        std::fprintf(out, "## Diffuse SPH: one substep, a block at 8 particles per cell (2 cm "
+                          "cells), no grid stages\n\n"
+                          "| particles | tank | particles/s | s/substep | weights s | rasterise s | "
+                          "solve s | gather s | move s | bytes/particle |\n"
+                          "|---|---|---|---|---|---|---|---|---|---|\n");
+        std::vector<std::pair<int, double>> cases{{50, 1.0}, {50, 2.0}};
+        if (!options.quick) cases.push_back({80, 1.0});
+        for (const auto& [n, scale] : cases) {
+            const SphBench r = runSph(n, scale);
+            auto st = [&](const char* k) { return r.stage.count(k) ? r.stage.at(k) : 0.0; };
+            std::fprintf(out, "| %.2fM | %s | %.3g | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n",
+                         double(r.particles) / 1e6, scale > 1 ? "8x volume" : "tight",
+                         double(r.particles) / std::max(1e-9, r.secondsPerSubstep),
+                         r.secondsPerSubstep, st("sphWeights"), st("sphRasterise"),
+                         st("sphSolve"), st("sphGather"), st("sphMove"), r.bytesPerParticle);
+            std::fflush(out);
+        }
+    }
+
     return 0;
 }
 
