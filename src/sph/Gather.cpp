@@ -38,21 +38,12 @@ void gather(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, 
             Vec3f dv(0.0f);
             double variance = 0; // sum over axes of the kernel mean of the face variances
             for (int a = 0; a < 3; ++a) {
-                int lo[3], hi[3];
-                for (int d = 0; d < 3; ++d) K.range(x[d], d == a ? -0.5f : 0.0f, lo[d], hi[d]);
                 double num = 0, den = 0, var = 0;
-                for (int ii = lo[0]; ii <= hi[0]; ++ii)
-                    for (int jj = lo[1]; jj <= hi[1]; ++jj)
-                        for (int kk = lo[2]; kk <= hi[2]; ++kk) {
-                            Vec3f f{float(ii), float(jj), float(kk)};
-                            f[a] -= 0.5f;
-                            const float k = K(f - x);
-                            if (k <= 0) continue;
-                            const Coord c(ii, jj, kk);
-                            num += k * double(unew.getValue(c)[a] - ubar.getValue(c)[a]);
-                            if (spread) var += k * double(spread->getValue(c)[a]);
-                            den += k;
-                        }
+                forFaces(K, x, a, [&](const Coord& c, float k) {
+                    num += k * double(unew.getValue(c)[a] - ubar.getValue(c)[a]);
+                    if (spread) var += k * double(spread->getValue(c)[a]);
+                    den += k;
+                });
                 if (den > 0) {
                     dv[a] = float(num / den);
                     variance += var / den;

@@ -27,43 +27,6 @@ namespace {
 using FloatLeaf = FloatTree::LeafNodeType;
 using VecLeaf = Vec3fTree::LeafNodeType;
 
-/// Calls f(ijk, k) for each cell centre within the kernel of @a x (index space).
-template<typename F>
-void forCells(const Kernel& K, const Vec3f& x, F&& f)
-{
-    int lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) K.range(x[a], 0.0f, lo[a], hi[a]);
-    for (int i = lo[0]; i <= hi[0]; ++i)
-        for (int j = lo[1]; j <= hi[1]; ++j)
-            for (int k = lo[2]; k <= hi[2]; ++k) {
-                const float w = K(Vec3f(float(i), float(j), float(k)) - x);
-                if (w > 0) f(Coord(i, j, k), w);
-            }
-}
-
-/// Calls f(ijk, k) for each face of @a axis (stored in voxel ijk at ijk - e_axis / 2) within
-/// the kernel of @a x, and inside @a clip when given.
-template<typename F>
-void forFaces(const Kernel& K, const Vec3f& x, int axis, F&& f, const CoordBBox* clip = nullptr)
-{
-    int lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) {
-        K.range(x[a], a == axis ? -0.5f : 0.0f, lo[a], hi[a]);
-        if (clip) {
-            lo[a] = std::max(lo[a], clip->min()[a]);
-            hi[a] = std::min(hi[a], clip->max()[a]);
-        }
-    }
-    for (int i = lo[0]; i <= hi[0]; ++i)
-        for (int j = lo[1]; j <= hi[1]; ++j)
-            for (int k = lo[2]; k <= hi[2]; ++k) {
-                Vec3f p{float(i), float(j), float(k)};
-                p[axis] -= 0.5f;
-                const float w = K(p - x);
-                if (w > 0) f(Coord(i, j, k), w);
-            }
-}
-
 template<typename GridT>
 typename GridT::Ptr emptyGrid(const SimState& s, const char* name,
                               const typename GridT::ValueType& background)
