@@ -2,6 +2,8 @@
 #include <spindrift/Simulation.h>
 
 #include "core/Fields.h"
+#include "io/ClosedSurface.h"
+#include "sph/OneWay.h"
 #include "stages/Stage.h"
 
 
@@ -15,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <unordered_set>
 
 namespace spindrift {
 
@@ -58,8 +61,9 @@ Simulation::~Simulation() = default;
 /// The substep, top to bottom. A stage the scene does not need is not built at all.
 void Simulation::buildStages()
 {
+    const SpraySpec& spray = mScene.spray;
     // SPH alone with no level-set liquid needs none of the grid stages.
-    const bool grid = !(mScene.spray.coupling == SpraySpec::Coupling::SphOnly &&
+    const bool grid = !(spray.coupling == SpraySpec::Coupling::SphOnly &&
                         mScene.liquid.initial.empty());
     if (grid) {
         if (mScene.pls.enabled) mStages.push_back(makeAdvectParticlesStage(mScene));
@@ -68,24 +72,66 @@ void Simulation::buildStages()
         const auto& g = mScene.physics.gravity;
         if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
             mStages.push_back(makeForcesStage(mScene));
-        mStages.push_back(makeProjectStage(mScene));
-        mStages.push_back(makeExtrapolateStage(mScene));
+        if (spray.twoWay()) {
+            for (auto& stage : makeTwoWayStages(mScene, makeExtrapolateStage(mScene)))
+                mStages.push_back(std::move(stage));
+        } else {
+            mStages.push_back(makeProjectStage(mScene));
+            mStages.push_back(makeExtrapolateStage(mScene));
+        }
+        if (spray.enabled() && mScene.pls.enabled && mScene.pls.removedParticles &&
+            spray.foamLifetime > 0)
+            mStages.push_back(makeFoamStage(mScene));
     }
-    if (mScene.spray.enabled())
+    if (spray.coupling == SpraySpec::Coupling::SphOnly)
         for (auto& stage : makeSphStages(mScene)) mStages.push_back(std::move(stage));
+    if (spray.oneWay()) mOneWay = std::make_unique<sph::OneWaySpray>(mScene);
+}
+
+void Simulation::advanceOneWaySpray(double frameStart, double frameEnd,
+                                    const std::function<bool()>& interrupted, FrameStats& stats)
+{
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now();
+    // The spray sees the liquid as the cache holds it: the closed surface and the MAC faces.
+    SimState view = sph::oneWayView(mState, closedSurface(mState), mState.velocity);
+    view.time = frameStart;
+    try {
+        const sph::OneWayStats st = mOneWay->advance(view, frameEnd, interrupted);
+        stats.spraySubsteps = st.substeps;
+    } catch (...) {
+        sph::moveBack(view, mState);
+        throw;
+    }
+    sph::moveBack(view, mState);
+    // This frame's removed markers join the spray as they stand now (their flight so far was
+    // the same ballistic path in both sets).
+    if (!mState.sprayPending.empty()) {
+        const std::unordered_set<int64_t> ids(mState.sprayPending.begin(), mState.sprayPending.end());
+        const ParticleSet& p = mState.particles;
+        for (size_t i = 0; i < p.size(); ++i)
+            if (p.kind[i] == ParticleKind::Spray && ids.count(p.id[i]))
+                mState.spray.add(p.position[i], p.velocity[i], p.radius[i], ParticleKind::Spray);
+        mState.sprayPending.clear();
+        mState.spray.sortByLeaf(*mState.xform);
+    }
+    stats.stageSeconds.emplace_back("oneWaySpray",
+                                    std::chrono::duration<double>(Clock::now() - t0).count());
 }
 
 std::vector<std::string> Simulation::stageNames() const
 {
     std::vector<std::string> names;
     for (const auto& s : mStages) names.emplace_back(s->name());
+    if (mOneWay) names.emplace_back("oneWaySpray");
     return names;
 }
 
 /// Largest |v| component of the SPH particles (0 without SPH); NaN if any is not finite.
 double Simulation::maxSprayVelocity() const
 {
-    if (!mScene.spray.enabled()) return 0.0;
+    // Off and one-way: `particles` holds ballistic removed markers, which set no step length.
+    if (!mScene.spray.enabled() || mScene.spray.oneWay()) return 0.0;
     const ParticleSet& p = mState.particles;
     return tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, p.size()), 0.0,
@@ -128,6 +174,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     std::vector<double> stageSeconds(mStages.size(), 0.0);
 
     const double frameEnd = double(stats.frame) / mScene.time.fps;
+    const double frameBegin = mState.time;
     const double dx = mState.voxelSize();
     while (mState.time < frameEnd - 1e-12 * frameEnd) {
         if (interrupted && interrupted()) throw Interrupted();
@@ -166,16 +213,19 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
                                   std::to_string(stats.substeps));
         if (onSubstep) onSubstep(stats.substeps);
     }
+    if (mOneWay) advanceOneWaySpray(frameBegin, frameEnd, interrupted, stats);
     mState.frame = stats.frame;
 
     stats.time = mState.time;
     stats.maxVelocity = std::max(maxVelocity(*mState.velocity), maxSprayVelocity());
     for (size_t i = 0; i < mStages.size(); ++i)
-        stats.stageSeconds.emplace_back(mStages[i]->name(), stageSeconds[i]);
+        stats.stageSeconds.insert(stats.stageSeconds.begin() + i,
+                                  {mStages[i]->name(), stageSeconds[i]});
     stats.liquidVoxels = mState.surface->activeVoxelCount();
     stats.markerParticles = mState.particles.count(ParticleKind::Negative) +
                             mState.particles.count(ParticleKind::Positive);
-    stats.sprayParticles = mState.particles.count(ParticleKind::Spray);
+    stats.sprayParticles = mOneWay ? mState.spray.size() : mState.particles.count(ParticleKind::Spray);
+    stats.foamParticles = mState.foam.size();
     stats.bubbleParticles = mState.particles.count(ParticleKind::Bubble);
     if (mScene.spray.enabled()) {
         const double dx = mState.voxelSize();

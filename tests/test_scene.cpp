@@ -283,10 +283,12 @@ TEST(SceneParse, WantsChannelReflectsOutputChannels)
 TEST(SceneParse, KnownChannelsAreAllAccepted)
 {
     const std::vector<std::string> expected{"surface", "vel",   "pressure", "collider",
-                                            "vel_mac", "spray", "bubbles", "sph_density"};
+                                            "vel_mac", "spray", "bubbles", "sph_density",
+                                            "foam"};
     EXPECT_EQ(knownChannels(), expected);
     const Scene s = parseScene(R"({"output": {"channels":
-        ["surface", "vel", "pressure", "collider", "vel_mac", "spray", "bubbles", "sph_density"]}})",
+        ["surface", "vel", "pressure", "collider", "vel_mac", "spray", "bubbles", "sph_density",
+         "foam"]}})",
                                "/");
     EXPECT_EQ(s.output.channels, expected);
 }
@@ -563,7 +565,7 @@ TEST(SceneErrors, UnknownChannelListsKnownChannels)
 {
     EXPECT_EQ(errorOf(R"({"output": {"channels": ["surface", "velocity"]}})"),
               R"(output.channels[1]: expected one of "surface", "vel", "pressure", "collider", )"
-              R"("vel_mac", "spray", "bubbles", "sph_density", got "velocity")");
+              R"("vel_mac", "spray", "bubbles", "sph_density", "foam", got "velocity")");
 }
 
 TEST(SceneErrors, DuplicateChannelIsRejected)

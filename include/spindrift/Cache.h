@@ -20,6 +20,12 @@ std::string checkpointPath(const std::string& dir);
 /// Write the scene's output channels of @a state as frame @a state.frame into @a dir.
 void writeFrame(const Scene& scene, const SimState& state, const std::string& dir);
 
+/// `DIR/<name>_spray.<FFFF>.vdb`: the spray of `spindrift spray` (post-process) for one frame.
+std::string sprayFramePath(const std::string& dir, const std::string& name, int frame);
+/// Write @a state.spray (points grid `spray`) and the SPH density (`sph_density`) as frame
+/// @a frame into @a dir.
+void writeSprayFrame(const Scene& scene, const SimState& state, int frame, const std::string& dir);
+
 /// Write the exact state (float precision, all grids) after frame @a state.frame.
 void writeCheckpoint(const Scene& scene, const SimState& state, const std::string& dir);
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file Particles.h
-/// @brief One storage for every particle: level-set markers of both signs, spray and bubbles.
+/// @brief One storage for particles: level-set markers of both signs, spray, bubbles and foam.
 ///
 /// Struct of arrays, kept sorted by (leaf, id) after each move so that the particles of one VDB
 /// leaf (8^3 cells) are contiguous: leaf loops find them through `buckets`, and accessor caches
@@ -19,6 +19,7 @@ enum class ParticleKind : uint8_t {
     Positive = 1, ///< air-side marker (phi > 0)
     Spray = 2,    ///< removed negative: escaped liquid
     Bubble = 3,   ///< removed positive: escaped air
+    Foam = 4,     ///< a bubble that reached the surface: floats on it until its lifetime ends
 };
 
 inline bool isMarker(ParticleKind k) { return k == ParticleKind::Negative || k == ParticleKind::Positive; }
@@ -34,6 +35,7 @@ struct ParticleSet {
     std::vector<float> radius;            ///< m
     std::vector<int64_t> id;
     std::vector<ParticleKind> kind;
+    std::vector<float> age;               ///< s since the particle became what it is (foam)
     int64_t nextId = 0;
 
     /// Contiguous range of the particles of one leaf, after sortByLeaf.

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <stdexcept>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -127,9 +128,29 @@ struct TargetDensitySpec {
     bool isDefault() const { return type == Type::Constant && value == 1.0; }
 };
 
+/// A switch that may be on for part of the run only: active while start <= t < end.
+struct TimeWindow {
+    bool on = false;
+    double start = 0, end = std::numeric_limits<double>::infinity();
+    bool active(double t) const { return on && t >= start && t < end; }
+};
+
+/// Spray seeded where the liquid surface is fast and thin (spray.surface_emission): a liquid
+/// cell at the surface (-dx < phi <= 0) emits when the liquid moves at least `speed` there and
+/// under 30 % of the box of half-width `thickness` cells around it is liquid (a sheet, jet or
+/// drop, not a flat surface or the bulk).
+struct SurfaceEmissionSpec {
+    bool enabled = false;
+    double speed = 2.0;     ///< m/s
+    int thickness = 2;      ///< cells
+    double rate = 400.0;    ///< particles per emitting cell per second
+    bool given = false;     ///< the scene set the key (the post-process turns it on otherwise)
+};
+
 struct SpraySpec {
     /// off: removed negative markers fly ballistically. sph_only: SPH particles alone, no level
-    /// set needed. one_way / two_way: removed negative markers become SPH particles too.
+    /// set needed. one_way: the SPH spray sees the liquid but never changes it (the liquid is
+    /// bitwise that of "off"); two_way: one Poisson solve over liquid and spray.
     enum class Coupling { Off, SphOnly, OneWay, TwoWay };
     Coupling coupling = Coupling::Off;
     double targetParticlesPerCell = 8;  ///< n_t: particles per cell at the target density
@@ -151,7 +172,16 @@ struct SpraySpec {
     double kernelRadius = 1.5;          ///< SPH kernel radius (cells)
     std::vector<SphShapeSpec> initial;
     std::vector<SphShapeSpec> sources;
+    SurfaceEmissionSpec surfaceEmission;
+    /// Two-way: SPH particles that re-enter the liquid rejoin it as markers (default on).
+    TimeWindow reincorporation{true};
+    /// Two-way: dense spray becomes level-set liquid (default on in two_way).
+    TimeWindow conversion;
+    /// Bubbles that surface become foam points living this long (s); 0: no foam.
+    double foamLifetime = 2.0;
     bool enabled() const { return coupling != Coupling::Off; }
+    bool twoWay() const { return coupling == Coupling::TwoWay; }
+    bool oneWay() const { return coupling == Coupling::OneWay; }
 };
 
 struct OutputSpec {

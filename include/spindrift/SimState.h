@@ -40,6 +40,11 @@ struct SimState {
     openvdb::FloatGrid::Ptr pressure;     ///< pressure (Pa) on liquid cells from the last solve
     openvdb::FloatGrid::Ptr collider;     ///< collider level set (phi < 0 solid); null: none
     ParticleSet particles;                ///< markers, spray and bubbles (empty: no PLS)
+    /// One-way coupling: the SPH spray, apart from `particles` (whose removed markers stay
+    /// ballistic, so the liquid is exactly the uncoupled one); empty in other modes.
+    ParticleSet spray;
+    ParticleSet foam;                     ///< surfaced bubbles (kind Foam, with age)
+    std::vector<int64_t> sprayPending;    ///< one-way: ids removed as spray this frame
     SphFields sph;                        ///< diffuse SPH grids (null without SPH)
     std::vector<double> sourceCarry;      ///< SPH sources: fraction of a particle owed
     int lastReseedFrame = 0;              ///< frame of the last particle reseed

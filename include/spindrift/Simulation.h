@@ -52,7 +52,8 @@ struct FrameStats {
     uint64_t pressureUnknowns = 0;   ///< liquid cells in the last solve
     int pressureIterationsTotal = 0; ///< summed over the substeps
     double pressureSolveSeconds = 0; ///< CG time summed over the substeps
-    uint64_t markerParticles = 0, sprayParticles = 0, bubbleParticles = 0;
+    uint64_t markerParticles = 0, sprayParticles = 0, bubbleParticles = 0, foamParticles = 0;
+    int spraySubsteps = 0;      ///< one-way: the spray pass's substeps this frame
     double sprayVolume = 0;     ///< m^3: SPH particles * dx^3 / target_particles_per_cell
     uint64_t sphUnknowns = 0;   ///< cells in the last SPH solve
     int sphIterations = 0;      ///< largest SPH CG iteration count over the substeps
@@ -60,6 +61,9 @@ struct FrameStats {
 };
 
 class Stage;
+namespace sph {
+class OneWaySpray;
+}
 
 class Simulation {
 public:
@@ -91,6 +95,11 @@ private:
     Scene mScene;
     SimState mState;
     std::vector<std::unique_ptr<Stage>> mStages;
+    std::unique_ptr<sph::OneWaySpray> mOneWay; ///< one-way coupling: the frame's spray pass
+    /// One-way: advance the spray over the frame just finished, then copy in this frame's
+    /// removed markers at their frame-end state.
+    void advanceOneWaySpray(double frameStart, double frameEnd,
+                            const std::function<bool()>& interrupted, FrameStats& stats);
 };
 
 /// Peak resident set size of this process so far (MB).

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file main.cpp
-/// @brief The `spindrift` command line: run, check.
+/// @brief The `spindrift` command line: run, check, spray, bench, verify.
 ///
 /// Exit codes: 0 success, 2 bad input (scene, files, flags), 1 a failure during the run,
 /// 130 interrupted (the frame in progress is discarded; finished frames stay intact).
@@ -9,6 +9,7 @@
 #include <spindrift/Bench.h>
 #include <spindrift/Estimate.h>
 #include <spindrift/Run.h>
+#include <spindrift/SprayPost.h>
 #include <spindrift/Verify.h>
 #include <spindrift/Version.h>
 
@@ -114,6 +115,15 @@ int main(int argc, char** argv)
     verify->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
 
+    std::string cacheDir;
+    CLI::App* spray = app.add_subcommand(
+        "spray", "Add one-way SPH spray to a finished cache (reads surface and vel_mac or vel)");
+    spray->add_option("cache", cacheDir, "Cache folder with <name>.####.vdb")->required();
+    spray->add_option("scene", scenePath, "Scene file the cache was made with")->required();
+    spray->add_option("--out", outDir, "Folder for <name>_spray.####.vdb (default: the cache)");
+    spray->add_option("--threads", threads, "Worker threads (default: all cores)")
+        ->check(CLI::PositiveNumber);
+
     CLI::App* check = app.add_subcommand("check", "Validate a scene, print it resolved, estimate cost");
     check->add_option("scene", scenePath, "Scene file")->required();
 
@@ -187,6 +197,23 @@ int main(int argc, char** argv)
         if (scenePath.empty()) scenePath = defaultScenePath(argv[0]);
         const Scene scene = loadScene(scenePath);
         const CellEstimate estimate = estimateScene(scene);
+
+        if (*spray) {
+            std::signal(SIGINT, onSignal);
+            std::signal(SIGTERM, onSignal);
+            SprayPostOptions options;
+            options.cacheDir = cacheDir;
+            options.outDir = outDir;
+            options.interrupt = &gInterrupt;
+            options.onFrame = [](int f, int n, size_t particles, const std::string& file) {
+                std::fprintf(stderr, "spray frame %d/%d: %zu particles -> %s\n", f, n, particles,
+                             file.c_str());
+            };
+            const SprayPostResult r = runSprayPost(scene, options);
+            std::printf("spray: %s (frames 1..%d of %s_spray.####.vdb)\n", r.outDir.c_str(),
+                        r.frames, scene.name.c_str());
+            return kOk;
+        }
 
         if (*check) {
             std::printf("%s\n", sceneToJson(scene).c_str());

@@ -3,8 +3,14 @@
 /// @brief The shared pressure solve (see Poisson.h).
 #include "core/Poisson.h"
 
+#include "core/Boundary.h"
+#include "core/Fields.h"
+
+#include <openvdb/tools/Prune.h>
+
 #include <openvdb/util/NullInterrupter.h>
 
+#include <algorithm>
 #include <deque>
 #include <memory>
 
@@ -13,6 +19,27 @@ namespace spindrift {
 using namespace openvdb;
 using Matrix = PoissonMatrix;
 using Vector = PoissonVector;
+
+double ghostTheta(float phiLiquid, float phiAir)
+{
+    const double theta = double(phiLiquid) / (double(phiLiquid) - double(phiAir));
+    return std::clamp(theta, kMinTheta, 1.0);
+}
+
+BoolTree::Ptr liquidUnknowns(const SimState& s, const Scene& scene)
+{
+    BoolTree::Ptr mask = liquidCells(*s.surface, s.cells, float(-kMinTheta * s.voxelSize()));
+    if (s.collider) {
+        tree::LeafManager<BoolTree> leaves(*mask);
+        leaves.foreach([&](BoolTree::LeafNodeType& leaf, size_t) {
+            FluidBoundary fb(s, scene);
+            for (auto it = leaf.beginValueOn(); it; ++it)
+                if (!fb.isLiquid(it.getCoord())) it.setValueOff();
+        });
+        tools::pruneInactive(*mask);
+    }
+    return mask;
+}
 
 namespace {
 

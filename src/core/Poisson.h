@@ -10,7 +10,7 @@
 /// divergence free.
 #pragma once
 
-#include <spindrift/Scene.h>
+#include <spindrift/SimState.h>
 
 #include <openvdb/math/ConjGradient.h>
 #include <openvdb/tools/PoissonSolver.h>
@@ -22,6 +22,14 @@ namespace spindrift {
 
 using PoissonMatrix = openvdb::tools::poisson::LaplacianMatrix;
 using PoissonVector = openvdb::math::pcg::Vector<double>;
+
+/// Ghost-fluid fraction of a cell from a liquid centre to the interface toward an air neighbour,
+/// phi_l / (phi_l - phi_a), clamped to [kMinTheta, 1].
+double ghostTheta(float phiLiquid, float phiAir);
+
+/// The liquid's pressure unknowns: liquid cells (FluidBoundary::isLiquid) that are neither solid
+/// nor outside the domain.
+openvdb::BoolTree::Ptr liquidUnknowns(const SimState& s, const Scene& scene);
 
 /// What one face of an unknown cell contributes to its row.
 struct FaceTerm {

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <sstream>
 
 namespace spindrift {
 
@@ -25,6 +26,11 @@ std::string framePath(const std::string& dir, const std::string& name, int frame
     char num[16];
     std::snprintf(num, sizeof(num), "%04d", frame);
     return (fs::path(dir) / (name + "." + num + ".vdb")).string();
+}
+
+std::string sprayFramePath(const std::string& dir, const std::string& name, int frame)
+{
+    return framePath(dir, name + "_spray", frame);
 }
 
 std::string checkpointPath(const std::string& dir)
@@ -109,7 +115,32 @@ Vec3fGrid::Ptr cellCentredVelocity(const SimState& s)
     return out;
 }
 
+/// W / n_t as a fog volume: 1 where the particles sit at their target density.
+FloatGrid::Ptr sphDensity(const Scene& scene, const SimState& state)
+{
+    FloatGrid::Ptr g = state.sph.weight->deepCopy();
+    const float scale = float(1.0 / scene.spray.targetParticlesPerCell);
+    for (auto it = g->tree().beginLeaf(); it; ++it)
+        for (auto v = it->beginValueOn(); v; ++v) v.setValue(*v * scale);
+    g->setName("sph_density");
+    g->setGridClass(GRID_FOG_VOLUME);
+    return g;
+}
+
 } // namespace
+
+void writeSprayFrame(const Scene& scene, const SimState& state, int frame, const std::string& dir)
+{
+    GridPtrVec grids;
+    grids.push_back(toPointsGrid(state.spray, *state.xform, "spray",
+                                 [](ParticleKind) { return true; }, false, true));
+    if (state.sph.weight) grids.push_back(sphDensity(scene, state));
+    for (auto& g : grids) g->setCreator(std::string("spindrift ") + version());
+    MetaMap m = fileMetadata(scene, state);
+    m.insertMeta("frame", Int32Metadata(frame));
+    writeAtomically(sprayFramePath(dir, scene.name, frame), grids, m,
+                    compressionFlags(scene.output.compression));
+}
 
 void writeFrame(const Scene& scene, const SimState& state, const std::string& dir)
 {
@@ -127,19 +158,19 @@ void writeFrame(const Scene& scene, const SimState& state, const std::string& di
             FloatGrid::Ptr g = state.pressure->deepCopy();
             g->setName("pressure");
             grids.push_back(g);
+        } else if (channel == "spray" && scene.spray.oneWay()) {
+            // One-way: the SPH spray, not the level set's ballistic removed markers.
+            grids.push_back(toPointsGrid(state.spray, *state.xform, channel,
+                                         [](ParticleKind) { return true; }, false, true));
         } else if (channel == "spray" || channel == "bubbles") {
             const ParticleKind k = channel == "spray" ? ParticleKind::Spray : ParticleKind::Bubble;
             grids.push_back(toPointsGrid(state.particles, *state.xform, channel,
-                                         [k](ParticleKind x) { return x == k; }, false));
+                                         [k](ParticleKind x) { return x == k; }, false, true));
+        } else if (channel == "foam") {
+            grids.push_back(toPointsGrid(state.foam, *state.xform, channel,
+                                         [](ParticleKind) { return true; }, false, true));
         } else if (channel == "sph_density" && state.sph.weight) {
-            // W / n_t: 1 where the particles sit at their target density.
-            FloatGrid::Ptr g = state.sph.weight->deepCopy();
-            const float scale = float(1.0 / scene.spray.targetParticlesPerCell);
-            for (auto it = g->tree().beginLeaf(); it; ++it)
-                for (auto v = it->beginValueOn(); v; ++v) v.setValue(*v * scale);
-            g->setName("sph_density");
-            g->setGridClass(GRID_FOG_VOLUME);
-            grids.push_back(g);
+            grids.push_back(sphDensity(scene, state));
         } else if (channel == "collider" && state.collider) {
             FloatGrid::Ptr g = state.collider->deepCopy();
             g->setName("collider");
@@ -166,11 +197,20 @@ void writeCheckpoint(const Scene& scene, const SimState& state, const std::strin
     if (state.collider) add(state.collider->deepCopy(), "collider");
     grids.push_back(toPointsGrid(state.particles, *state.xform, "particles",
                                  [](ParticleKind) { return true; }, true));
+    if (!state.spray.empty())
+        grids.push_back(toPointsGrid(state.spray, *state.xform, "spray_particles",
+                                     [](ParticleKind) { return true; }, true));
+    if (!state.foam.empty())
+        grids.push_back(toPointsGrid(state.foam, *state.xform, "foam_particles",
+                                     [](ParticleKind) { return true; }, true));
     MetaMap meta = fileMetadata(scene, state);
     meta.insertMeta("last_reseed_frame", Int32Metadata(state.lastReseedFrame));
     meta.insertMeta("volume_target", DoubleMetadata(state.volumeTarget));
     meta.insertMeta("volume_error_integral", DoubleMetadata(state.volumeErrorIntegral));
     meta.insertMeta("scene_fingerprint", StringMetadata(sceneFingerprint(scene)));
+    std::string carry;
+    for (double c : state.sourceCarry) carry += (carry.empty() ? "" : " ") + std::to_string(c);
+    meta.insertMeta("source_carry", StringMetadata(carry));
     meta.insertMeta("cells", Vec3IMetadata(Vec3i(state.cells.x(), state.cells.y(),
                                                  state.cells.z())));
     writeAtomically(checkpointPath(dir), grids, meta, io::COMPRESS_BLOSC);
@@ -208,6 +248,17 @@ SimState readCheckpoint(const Scene& scene, const std::string& dir)
     if (file.hasGrid("particles")) {
         s.particles = fromPointsGrid(*gridPtrCast<points::PointDataGrid>(file.readGrid("particles")));
         s.particles.sortByLeaf(*s.xform);
+    }
+    auto readSet = [&](const char* name, ParticleSet& out) {
+        if (!file.hasGrid(name)) return;
+        out = fromPointsGrid(*gridPtrCast<points::PointDataGrid>(file.readGrid(name)));
+        out.sortByLeaf(*s.xform);
+    };
+    readSet("spray_particles", s.spray);
+    readSet("foam_particles", s.foam);
+    if (auto m = meta->getMetadata<StringMetadata>("source_carry")) {
+        std::istringstream in(m->value());
+        for (double c; in >> c;) s.sourceCarry.push_back(c);
     }
     file.close();
     return s;

@@ -5,6 +5,8 @@
 #include <openvdb/points/PointConversion.h>
 #include <openvdb/tools/PointIndexGrid.h>
 
+#include <memory>
+
 namespace spindrift {
 
 using namespace openvdb;
@@ -12,13 +14,14 @@ using namespace openvdb;
 points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transform& xform,
                                         const std::string& name,
                                         const std::function<bool(ParticleKind)>& filter,
-                                        bool withKind)
+                                        bool withKind, bool withAge)
 {
     std::vector<Vec3R> pos;
     std::vector<Vec3f> vel;
     std::vector<float> pscale;
     std::vector<int64_t> id;
     std::vector<int32_t> kind;
+    std::vector<float> age;
     for (size_t i = 0; i < p.size(); ++i) {
         if (!filter(p.kind[i])) continue;
         pos.emplace_back(p.position[i]);
@@ -26,6 +29,7 @@ points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transf
         pscale.push_back(p.radius[i]);
         id.push_back(p.id[i]);
         kind.push_back(int32_t(p.kind[i]));
+        age.push_back(p.age[i]);
     }
     const points::PointAttributeVector<Vec3R> positions(pos);
     auto index = tools::createPointIndexGrid<tools::PointIndexGrid>(positions, xform);
@@ -40,6 +44,11 @@ points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transf
                               points::PointAttributeVector<float>(pscale));
     points::appendAttribute<int64_t>(tree, "id");
     points::populateAttribute(tree, index->tree(), "id", points::PointAttributeVector<int64_t>(id));
+    if (withAge || withKind) {
+        points::appendAttribute<float>(tree, "age");
+        points::populateAttribute(tree, index->tree(), "age",
+                                  points::PointAttributeVector<float>(age));
+    }
     if (withKind) {
         points::appendAttribute<int32_t>(tree, "kind");
         points::populateAttribute(tree, index->tree(), "kind",
@@ -58,14 +67,21 @@ ParticleSet fromPointsGrid(const points::PointDataGrid& grid)
         points::AttributeHandle<Vec3f> v(leaf->constAttributeArray("v"));
         points::AttributeHandle<float> r(leaf->constAttributeArray("pscale"));
         points::AttributeHandle<int64_t> id(leaf->constAttributeArray("id"));
-        points::AttributeHandle<int32_t> kind(leaf->constAttributeArray("kind"));
+        // Cache points grids carry no kind: they hold one kind each (spray, say).
+        std::unique_ptr<points::AttributeHandle<int32_t>> kind;
+        if (leaf->hasAttribute("kind"))
+            kind = std::make_unique<points::AttributeHandle<int32_t>>(leaf->constAttributeArray("kind"));
+        std::unique_ptr<points::AttributeHandle<float>> age;
+        if (leaf->hasAttribute("age"))
+            age = std::make_unique<points::AttributeHandle<float>>(leaf->constAttributeArray("age"));
         for (auto it = leaf->beginIndexOn(); it; ++it) {
             const Vec3d world = xform.indexToWorld(Vec3d(P.get(*it)) + it.getCoord().asVec3d());
             p.position.emplace_back(world);
             p.velocity.push_back(v.get(*it));
             p.radius.push_back(r.get(*it));
             p.id.push_back(id.get(*it));
-            p.kind.push_back(ParticleKind(kind.get(*it)));
+            p.kind.push_back(kind ? ParticleKind(kind->get(*it)) : ParticleKind::Spray);
+            p.age.push_back(age ? age->get(*it) : 0.0f);
         }
     }
     if (auto m = grid.getMetadata<Int64Metadata>("next_id")) p.nextId = m->value();

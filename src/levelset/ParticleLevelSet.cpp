@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <mutex>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -196,12 +197,17 @@ void adjustRadii(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s)
 
 std::pair<size_t, size_t> removeAndReincorporate(
     const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
-    const std::function<Vec3f(const Vec3f&)>& sampleVelocity)
+    const std::function<Vec3f(const Vec3f&)>& sampleVelocity, RemovalLog* log)
 {
     const math::Transform& xform = phi.transform();
     const double dx = xform.voxelSize()[0];
     const float rMin = float(s.radiusMin * dx), rMax = float(s.radiusMax * dx);
     std::atomic<size_t> removed{0}, rejoined{0};
+    std::mutex logMutex;
+    auto record = [&](std::vector<RemovalLog::Event>& list, size_t i) {
+        std::lock_guard<std::mutex> lock(logMutex);
+        list.push_back({p.id[i], p.position[i], p.velocity[i]});
+    };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
         Accessor acc(phi.tree());
         for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -211,9 +217,14 @@ std::pair<size_t, size_t> removeAndReincorporate(
                 if (s.removal && wrong > 1.5f * p.radius[i]) {
                     p.kind[i] = side < 0 ? ParticleKind::Spray : ParticleKind::Bubble;
                     p.velocity[i] = sampleVelocity(p.position[i]);
+                    if (log && side < 0) record(log->removedNegative, i);
                     ++removed;
                 }
+            } else if (p.kind[i] == ParticleKind::Spray && log && !log->rejoinSpray) {
+                continue;
             } else if (wrong < p.radius[i]) {
+                if (log)
+                    record(side < 0 ? log->rejoinedSpray : log->surfacedBubbles, i);
                 p.kind[i] = side < 0 ? ParticleKind::Negative : ParticleKind::Positive;
                 p.velocity[i] = Vec3f(0.0f);
                 p.radius[i] = std::clamp(p.radius[i], rMin, rMax);
@@ -221,6 +232,12 @@ std::pair<size_t, size_t> removeAndReincorporate(
             }
         }
     });
+    if (log) {
+        auto byId = [](const RemovalLog::Event& a, const RemovalLog::Event& b) { return a.id < b.id; };
+        std::sort(log->removedNegative.begin(), log->removedNegative.end(), byId);
+        std::sort(log->rejoinedSpray.begin(), log->rejoinedSpray.end(), byId);
+        std::sort(log->surfacedBubbles.begin(), log->surfacedBubbles.end(), byId);
+    }
     return {removed.load(), rejoined.load()};
 }
 

@@ -51,12 +51,25 @@ void reinitialize(openvdb::FloatGrid& phi, const openvdb::CoordBBox* domain = nu
 /// r = clamp(s phi(x), rmin, rmax) for every marker.
 void adjustRadii(const openvdb::FloatGrid& phi, ParticleSet& particles, const PlsSettings& s);
 
+/// What removal and reincorporation did, for the coupling (each list sorted by id).
+struct RemovalLog {
+    bool rejoinSpray = true; ///< in: removed negatives may rejoin (spray.reincorporation)
+    struct Event {
+        int64_t id;
+        openvdb::Vec3f position, velocity; ///< velocity before the change
+    };
+    std::vector<Event> removedNegative; ///< markers that became spray
+    std::vector<Event> rejoinedSpray;   ///< spray that became negative markers
+    std::vector<Event> surfacedBubbles; ///< bubbles that reached the surface (became markers)
+};
+
 /// Markers escaped by more than 1.5 radii become spray (negative) or bubbles (positive), taking
 /// velocity from @a sampleVelocity; removed particles within one radius of their own side rejoin
-/// the markers. Returns (removed, reincorporated).
+/// the markers. Returns (removed, reincorporated); @a log, if given, records each event.
 std::pair<size_t, size_t> removeAndReincorporate(
     const openvdb::FloatGrid& phi, ParticleSet& particles, const PlsSettings& s,
-    const std::function<openvdb::Vec3f(const openvdb::Vec3f&)>& sampleVelocity);
+    const std::function<openvdb::Vec3f(const openvdb::Vec3f&)>& sampleVelocity,
+    RemovalLog* log = nullptr);
 
 /// Delete markers farther than the band (+1 cell) from the interface, and surplus markers of
 /// over-full cells (the deepest first); delete every particle outside @a domain or inside @a
@@ -99,6 +112,7 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
                 x += h * p.velocity[i] + (0.5f * h * h) * gravity;
                 p.velocity[i] += h * gravity;
                 break;
+            case ParticleKind::Foam: break; // foam lives in its own set
             case ParticleKind::Bubble: {
                 // Passive bubbles: grid velocity, plus a rise of 0.3 m/s against gravity once
                 // deeper than 1.5 radii (PhysBAM's velocity offset, not an acceleration).

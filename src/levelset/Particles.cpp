@@ -21,7 +21,7 @@ size_t ParticleSet::memoryBytes() const
 {
     return position.capacity() * sizeof(Vec3f) + velocity.capacity() * sizeof(Vec3f) +
            radius.capacity() * sizeof(float) + id.capacity() * sizeof(int64_t) +
-           kind.capacity() * sizeof(ParticleKind) + buckets.capacity() * sizeof(Bucket);
+           kind.capacity() * sizeof(ParticleKind) + age.capacity() * sizeof(float) + buckets.capacity() * sizeof(Bucket);
 }
 
 void ParticleSet::add(const Vec3f& p, const Vec3f& v, float r, ParticleKind k)
@@ -31,6 +31,7 @@ void ParticleSet::add(const Vec3f& p, const Vec3f& v, float r, ParticleKind k)
     radius.push_back(r);
     id.push_back(nextId++);
     kind.push_back(k);
+    age.push_back(0.0f);
 }
 
 void ParticleSet::compact(const std::vector<uint8_t>& keep)
@@ -43,6 +44,7 @@ void ParticleSet::compact(const std::vector<uint8_t>& keep)
         radius[out] = radius[i];
         id[out] = id[i];
         kind[out] = kind[i];
+        age[out] = age[i];
         ++out;
     }
     position.resize(out);
@@ -50,6 +52,7 @@ void ParticleSet::compact(const std::vector<uint8_t>& keep)
     radius.resize(out);
     id.resize(out);
     kind.resize(out);
+    age.resize(out);
     buckets.clear();
 }
 
@@ -60,6 +63,7 @@ void ParticleSet::append(const ParticleSet& o)
     radius.insert(radius.end(), o.radius.begin(), o.radius.end());
     id.insert(id.end(), o.id.begin(), o.id.end());
     kind.insert(kind.end(), o.kind.begin(), o.kind.end());
+    age.insert(age.end(), o.age.begin(), o.age.end());
     nextId = std::max(nextId, o.nextId);
     buckets.clear();
 }
@@ -94,6 +98,7 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
     permute(radius, order);
     permute(id, order);
     permute(kind, order);
+    permute(age, order);
     permute(leaf, order);
     buckets.clear();
     for (size_t i = 0; i < n;) {

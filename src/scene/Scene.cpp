@@ -68,7 +68,7 @@ const std::vector<std::string>& knownChannels()
 {
     static const std::vector<std::string> kChannels{"surface", "vel",   "pressure", "collider",
                                                     "vel_mac", "spray", "bubbles",
-                                                    "sph_density"};
+                                                    "sph_density", "foam"};
     return kChannels;
 }
 

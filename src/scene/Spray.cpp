@@ -5,6 +5,7 @@
 #include "scene/SceneJson.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iterator>
 
 namespace spindrift::scenejson {
@@ -103,6 +104,56 @@ TargetDensitySpec parseTargetDensity(const Json& spray, const fs::path& baseDir)
     return t;
 }
 
+/// true | false | {"start": t0, "end": t1} (on inside the window).
+TimeWindow parseWindow(const std::string& path, const Json& j, const std::string& key, bool def)
+{
+    TimeWindow w;
+    w.on = def;
+    const Json* v = find(j, key);
+    if (!v) return w;
+    const std::string p = child(path, key);
+    if (v->is_boolean()) {
+        w.on = v->get<bool>();
+        return w;
+    }
+    if (!v->is_object()) failValue(p, "expected true, false or {\"start\": s, \"end\": s}", *v);
+    checkUnknownKeys(*v, p, {"start", "end"});
+    w.on = true;
+    w.start = getNumber(p, *v, "start", 0.0, kNonNegative);
+    w.end = getNumber(p, *v, "end", w.end, kNonNegative);
+    if (!(w.end > w.start))
+        failValue(child(p, "end"), "must be > start (" + formatNumber(w.start) + ")", *find(*v, "end"));
+    return w;
+}
+
+SurfaceEmissionSpec parseSurfaceEmission(const Json& spray)
+{
+    SurfaceEmissionSpec e;
+    const std::string path = "spray.surface_emission";
+    const Json* v = find(spray, "surface_emission");
+    if (!v) return e;
+    e.given = true;
+    if (v->is_boolean()) {
+        e.enabled = v->get<bool>();
+        return e;
+    }
+    if (!v->is_object()) failValue(path, "expected true, false or {\"speed\", \"thickness\", \"rate\"}", *v);
+    checkUnknownKeys(*v, path, {"speed", "thickness", "rate"});
+    e.enabled = true;
+    e.speed = getNumber(path, *v, "speed", e.speed, kNonNegative);
+    e.thickness = getInt(path, *v, "thickness", e.thickness, kAtLeastOne);
+    e.rate = getNumber(path, *v, "rate", e.rate, kPositive);
+    return e;
+}
+
+Json windowToJson(const TimeWindow& w)
+{
+    if (!w.on || (w.start == 0 && std::isinf(w.end))) return w.on;
+    Json j = {{"start", w.start}};
+    if (!std::isinf(w.end)) j["end"] = w.end;
+    return j;
+}
+
 } // namespace
 
 SpraySpec parseSpray(const Json& root, const fs::path& baseDir)
@@ -113,7 +164,8 @@ SpraySpec parseSpray(const Json& root, const fs::path& baseDir)
                                "ballistic_fraction", "target_density", "density_targeting",
                                "expansion_only", "variable_density", "flip_ratio",
                                "divergence_expansion", "pic_variance_speed",
-                               "kernel_radius", "initial", "sources"});
+                               "kernel_radius", "initial", "sources", "surface_emission",
+                               "reincorporation", "conversion", "foam_lifetime"});
     SpraySpec s;
     s.coupling = getEnum(path, j, "coupling", s.coupling, kCouplingNames);
     s.targetParticlesPerCell =
@@ -132,6 +184,13 @@ SpraySpec parseSpray(const Json& root, const fs::path& baseDir)
     s.kernelRadius = getNumber(path, j, "kernel_radius", s.kernelRadius, Limit{0.5, false, 4, false});
     s.initial = parseSphShapes(child(path, "initial"), find(j, "initial"), baseDir, false);
     s.sources = parseSphShapes(child(path, "sources"), find(j, "sources"), baseDir, true);
+    s.surfaceEmission = parseSurfaceEmission(j);
+    s.reincorporation = parseWindow(path, j, "reincorporation", true);
+    s.conversion = parseWindow(path, j, "conversion", s.twoWay());
+    s.foamLifetime = getNumber(path, j, "foam_lifetime", s.foamLifetime, kNonNegative);
+    if (s.conversion.on && !s.twoWay())
+        fail(child(path, "conversion"), "needs \"coupling\": \"two_way\" (dense spray becomes "
+                                        "liquid only when it shares the liquid's solve)");
     if (!s.enabled() && (!s.initial.empty() || !s.sources.empty()))
         fail(path, "\"initial\" and \"sources\" need an SPH coupling (\"sph_only\", \"one_way\" "
                    "or \"two_way\"), got \"off\"");
@@ -186,7 +245,16 @@ Json sprayToJson(const SpraySpec& s)
             {"pic_variance_speed", s.picVarianceSpeed},
             {"kernel_radius", s.kernelRadius},
             {"initial", initial},
-            {"sources", sources}};
+            {"sources", sources},
+            {"surface_emission",
+             s.surfaceEmission.enabled
+                 ? Json{{"speed", s.surfaceEmission.speed},
+                        {"thickness", s.surfaceEmission.thickness},
+                        {"rate", s.surfaceEmission.rate}}
+                 : Json(false)},
+            {"reincorporation", windowToJson(s.reincorporation)},
+            {"conversion", windowToJson(s.conversion)},
+            {"foam_lifetime", s.foamLifetime}};
 }
 
 } // namespace spindrift::scenejson

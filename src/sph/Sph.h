@@ -73,6 +73,22 @@ void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
 /// FLIP update with slip, the PIC blend, then the trapezoidal position correction.
 void gather(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, double dt);
 
+/// Two-way: liquid cells the kernels reach count as full, W = n_t (method.md 3.4).
+void fillLiquid(SimState& s, const Scene& scene);
+/// Two-way: one Poisson solve over liquid and SPH cells (Coupled.cpp); updates the grid's liquid
+/// faces (s.velocity, s.pressure) and the SPH faces (s.sph.velocity).
+void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt,
+                  SubstepDiagnostics& diag);
+
+/// What converting dense spray to level set did.
+struct Conversion {
+    size_t cells = 0;     ///< cells whose phi the spray set
+    size_t particles = 0; ///< SPH particles that became liquid (now negative markers)
+};
+/// Two-way: where the spray is dense (W >= n_t in a cell and its 26 neighbours, liquid counting
+/// as full) it becomes level-set liquid (method.md 4.8). Returns what changed.
+Conversion convertDense(SimState& s, const Scene& scene, const Settings& st);
+
 /// Keep particle @a i at least its collision distance off walls and out of the collider;
 /// removes the inward velocity. Returns false if the particle left through an open side.
 bool applyBoundaries(SimState& s, const Scene& scene, size_t i);

@@ -21,7 +21,9 @@ public:
     explicit AdvectParticlesStage(const Scene& scene)
         : mGravity(float(scene.physics.gravity[0]), float(scene.physics.gravity[1]),
                    float(scene.physics.gravity[2])),
-          mMoveSpray(!scene.spray.enabled())
+          // Off and one-way: removed negatives fly ballistically here (one-way's SPH spray is
+          // its own set). SPH-only and two-way: they are the SPH particles, moved by sphMove.
+          mMoveSpray(!scene.spray.enabled() || scene.spray.oneWay())
     {
     }
     const char* name() const override { return "advectParticles"; }
@@ -36,6 +38,40 @@ private:
     Vec3f mGravity;
     bool mMoveSpray; ///< false: SPH particles, moved by sphMove
 };
+
+/// Two-way: spray that rejoins the liquid hands the grid the momentum the solve did not carry,
+/// m_p (v_p - u(x_p)), as a velocity increment split over the two faces of its cell per axis
+/// (method.md 4.7's impulse, relative to the liquid's velocity there).
+void transferRejoinedMomentum(SimState& s, const Scene& scene, const RemovalLog& log)
+{
+    if (log.rejoinedSpray.empty()) return;
+    const float share = float(0.5 / scene.spray.targetParticlesPerCell);
+    MacSampler u(*s.velocity);
+    std::vector<Vec3f> dv;
+    for (const auto& e : log.rejoinedSpray) dv.push_back(share * (e.velocity - u(e.position)));
+    auto acc = s.velocity->getAccessor();
+    for (size_t k = 0; k < dv.size(); ++k) {
+        const Coord c = s.xform->worldToIndexCellCentered(Vec3d(log.rejoinedSpray[k].position));
+        for (int a = 0; a < 3; ++a) {
+            Coord hi = c;
+            hi[a] += 1;
+            for (const Coord& f : {c, hi}) {
+                Vec3f v = acc.getValue(f);
+                v[a] += dv[k][a];
+                acc.setValue(f, v);
+            }
+        }
+    }
+}
+
+/// Bubbles that reach the surface become foam at their position, at the surface's velocity.
+void spawnFoam(SimState& s, const RemovalLog& log)
+{
+    if (log.surfacedBubbles.empty()) return;
+    MacSampler u(*s.velocity);
+    for (const auto& e : log.surfacedBubbles)
+        s.foam.add(e.position, u(e.position), float(0.5 * s.voxelSize()), ParticleKind::Foam);
+}
 
 class CorrectLevelSetStage final : public Stage {
 public:
@@ -58,8 +94,16 @@ public:
         adjustRadii(phi, p, mSettings);
         deleteAtLocalMaxima(phi, p);
         const Vec3fGrid& mac = *s.velocity;
+        RemovalLog log;
+        const SpraySpec& spray = ctx.scene.spray;
+        log.rejoinSpray = !(spray.twoWay() || spray.coupling == SpraySpec::Coupling::SphOnly) ||
+                          spray.reincorporation.active(s.time);
         removeAndReincorporate(phi, p, mSettings,
-                               [&mac](const Vec3f& x) { return MacSampler(mac)(x); });
+                               [&mac](const Vec3f& x) { return MacSampler(mac)(x); }, &log);
+        if (spray.oneWay())
+            for (const auto& e : log.removedNegative) s.sprayPending.push_back(e.id);
+        if (spray.twoWay()) transferRejoinedMomentum(s, ctx.scene, log);
+        if (spray.enabled() && spray.foamLifetime > 0) spawnFoam(s, log);
         deleteFarAndSurplus(phi, p, mSettings, /*surplus=*/false);
         const BBoxd domain(s.xform->indexToWorld(Vec3d(-0.5)),
                            s.xform->indexToWorld(s.cells.asVec3d() - Vec3d(0.5)));

@@ -37,28 +37,6 @@ using IndexTree = Int32Tree;
 
 namespace {
 
-double ghostTheta(float phiLiquid, float phiAir)
-{
-    const double theta = double(phiLiquid) / (double(phiLiquid) - double(phiAir));
-    return std::clamp(theta, kMinTheta, 1.0);
-}
-
-/// Liquid cells (FluidBoundary::isLiquid) that are neither solid nor outside the domain.
-BoolTree::Ptr liquidUnknowns(const SimState& s, const Scene& scene)
-{
-    BoolTree::Ptr mask = liquidCells(*s.surface, s.cells, float(-kMinTheta * s.voxelSize()));
-    if (s.collider) {
-        tree::LeafManager<BoolTree> leaves(*mask);
-        leaves.foreach([&](BoolTree::LeafNodeType& leaf, size_t) {
-            FluidBoundary fb(s, scene);
-            for (auto it = leaf.beginValueOn(); it; ++it)
-                if (!fb.isLiquid(it.getCoord())) it.setValueOff();
-        });
-        tools::pruneInactive(*mask);
-    }
-    return mask;
-}
-
 class ProjectStage final : public Stage {
 public:
     explicit ProjectStage(const Scene& scene) : mScene(scene) {}

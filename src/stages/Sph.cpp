@@ -3,7 +3,9 @@
 /// @brief The diffuse SPH solver's five stages, in substep order: `sphMove` (ballistic move,
 /// body forces, boundaries, sources), `sphWeights` (W on cells, Phi on faces), `sphRasterise`
 /// (particle velocities to faces), `sphSolve` (unknowns, divergence targets, Poisson solve) and
-/// `sphGather` (FLIP with slip, PIC blend). They share one workspace of particle-aligned scratch.
+/// `sphGather` (FLIP with slip, PIC blend); in two-way mode `sphWeights` counts the liquid as
+/// full, `coupledProject` replaces the liquid's `project` and `sphSolve`, and `convertSpray`
+/// turns dense spray into liquid. They share one workspace of particle-aligned scratch.
 #include "sph/Sph.h"
 #include "stages/Stage.h"
 
@@ -64,6 +66,41 @@ public:
     }
 };
 
+/// Two-way: the SPH weights with the liquid's cells counted as full.
+class SphWeightsCoupled final : public SphStage {
+public:
+    using SphStage::SphStage;
+    const char* name() const override { return "sphWeights"; }
+    void run(SimState& s, StepContext& ctx) override
+    {
+        sph::computeWeights(s, mShared->settings, mShared->ws);
+        sph::fillLiquid(s, ctx.scene);
+    }
+};
+
+/// Two-way: the liquid's projection and the SPH solve as one system.
+class CoupledProject final : public SphStage {
+public:
+    using SphStage::SphStage;
+    const char* name() const override { return "coupledProject"; }
+    void run(SimState& s, StepContext& ctx) override
+    {
+        sph::solveCoupled(s, ctx.scene, mShared->settings, ctx.dt, ctx.diag);
+    }
+};
+
+/// Two-way: dense spray becomes level-set liquid while spray.conversion is active.
+class ConvertSpray final : public SphStage {
+public:
+    using SphStage::SphStage;
+    const char* name() const override { return "convertSpray"; }
+    void run(SimState& s, StepContext& ctx) override
+    {
+        if (ctx.scene.spray.conversion.active(s.time))
+            sph::convertDense(s, ctx.scene, mShared->settings);
+    }
+};
+
 class SphGather final : public SphStage {
 public:
     using SphStage::SphStage;
@@ -75,6 +112,22 @@ public:
 };
 
 } // namespace
+
+std::vector<std::unique_ptr<Stage>> makeTwoWayStages(const Scene& scene,
+                                                     std::unique_ptr<Stage> extrapolate)
+{
+    auto shared = std::make_shared<Shared>();
+    shared->settings = sph::Settings::fromScene(scene);
+    std::vector<std::unique_ptr<Stage>> stages;
+    stages.push_back(std::make_unique<SphMove>(shared));
+    stages.push_back(std::make_unique<SphWeightsCoupled>(shared));
+    stages.push_back(std::make_unique<SphRasterise>(shared));
+    stages.push_back(std::make_unique<CoupledProject>(shared));
+    stages.push_back(std::move(extrapolate));
+    stages.push_back(std::make_unique<SphGather>(shared));
+    if (scene.spray.conversion.on) stages.push_back(std::make_unique<ConvertSpray>(shared));
+    return stages;
+}
 
 std::vector<std::unique_ptr<Stage>> makeSphStages(const Scene& scene)
 {

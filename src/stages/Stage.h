@@ -35,5 +35,11 @@ std::unique_ptr<Stage> makeAdvectParticlesStage(const Scene& scene);
 std::unique_ptr<Stage> makeCorrectLevelSetStage(const Scene& scene);
 /// sphMove, sphWeights, sphRasterise, sphSolve, sphGather (stages/Sph.cpp).
 std::vector<std::unique_ptr<Stage>> makeSphStages(const Scene& scene);
+/// Two-way coupling: sphMove, sphWeights, sphRasterise, coupledProject, @a extrapolate,
+/// sphGather and, with spray.conversion, convertSpray (stages/Sph.cpp).
+std::vector<std::unique_ptr<Stage>> makeTwoWayStages(const Scene& scene,
+                                                     std::unique_ptr<Stage> extrapolate);
+/// Surfaced bubbles riding the surface (stages/Foam.cpp).
+std::unique_ptr<Stage> makeFoamStage(const Scene& scene);
 
 } // namespace spindrift

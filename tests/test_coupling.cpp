@@ -1,0 +1,272 @@
+// SPDX-License-Identifier: Apache-2.0
+/// Coupling of SPH spray with the level-set liquid (Losasso et al. 2008, section V): one-way
+/// leaves the liquid bitwise alone and equals the post-process over its cache; two-way rest,
+/// momentum hand-over and volume; conversion of dense spray; foam.
+#include "TestUtil.h"
+
+#include <spindrift/Cache.h>
+#include <spindrift/Run.h>
+#include <spindrift/Simulation.h>
+#include <spindrift/SprayPost.h>
+
+#include "io/PointsIO.h"
+
+#include <openvdb/io/File.h>
+#include <openvdb/tools/Interpolation.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+
+using namespace spindrift;
+using openvdb::Vec3f;
+
+namespace {
+
+/// The default dam break at 4 cm cells (40 x 20 x 10), with @a spray as the spray section.
+std::string damBreak(const std::string& spray, int frames, const std::string& extra = "")
+{
+    return R"({ "name": "dam", "domain": { "min": [0,0,0], "max": [1.6,0.8,0.4],
+      "voxel_size": 0.04, "boundary": {"y+": "open"} },
+      "time": { "fps": 24, "frames": )" + std::to_string(frames) + R"(, "max_substeps": 20 },
+      "physics": { "gravity": [0, -9.81, 0] },
+      "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.4,0.4] } ] },
+      "spray": )" + spray + extra + R"(,
+      "output": { "channels": ["surface", "vel_mac", "spray", "foam"] } })";
+}
+
+template<typename TreeT>
+bool sameTree(const TreeT& a, const TreeT& b)
+{
+    if (a.activeVoxelCount() != b.activeVoxelCount() || a.leafCount() != b.leafCount()) return false;
+    openvdb::tree::ValueAccessor<const TreeT> acc(b);
+    for (auto it = a.cbeginValueOn(); it; ++it) {
+        if (!acc.isValueOn(it.getCoord())) return false;
+        if (std::memcmp(&*it, &acc.getValue(it.getCoord()), sizeof(*it)) != 0) return false;
+    }
+    return true;
+}
+
+double rho() { return 1000.0; }
+
+/// Horizontal momentum (kg m/s) of the liquid (x faces whose two cells average phi < 0) and of the
+/// SPH particles (m_p = rho dx^3 / n_t each).
+double momentumX(const SimState& s, double nt)
+{
+    const double dx = s.voxelSize(), cell = rho() * dx * dx * dx;
+    double liquid = 0;
+    auto phi = s.surface->getConstAccessor();
+    for (auto it = s.velocity->cbeginValueOn(); it; ++it) {
+        const openvdb::Coord c = it.getCoord();
+        if (!s.inDomain(c) || c.x() == 0) continue;
+        if (0.5 * (phi.getValue(c) + phi.getValue(c.offsetBy(-1, 0, 0))) < 0)
+            liquid += cell * (*it)[0];
+    }
+    double spray = 0;
+    for (size_t i = 0; i < s.particles.size(); ++i)
+        if (s.particles.kind[i] == ParticleKind::Spray) spray += cell / nt * s.particles.velocity[i][0];
+    return liquid + spray;
+}
+
+size_t sprayCount(const SimState& s) { return s.particles.count(ParticleKind::Spray); }
+
+} // namespace
+
+TEST(OneWayCoupling, LeavesTheLiquidBitwiseEqualToTheUncoupledRun)
+{
+    const Scene off = parseScene(damBreak(R"({"coupling": "off"})", 10), "/");
+    const Scene one = parseScene(damBreak(R"({"coupling": "one_way", "surface_emission": {"speed": 1.0}})", 10), "/");
+    Simulation a(off), b(one);
+    size_t sprayed = 0;
+    for (int f = 1; f <= 10; ++f) {
+        const FrameStats fa = a.advanceFrame(), fb = b.advanceFrame();
+        ASSERT_EQ(fa.substeps, fb.substeps) << "frame " << f;
+        ASSERT_TRUE(sameTree(a.state().surface->tree(), b.state().surface->tree())) << "frame " << f;
+        ASSERT_TRUE(sameTree(a.state().velocity->tree(), b.state().velocity->tree())) << "frame " << f;
+        ASSERT_EQ(a.state().particles.position, b.state().particles.position) << "frame " << f;
+        sprayed = std::max(sprayed, b.state().spray.size());
+    }
+    // The coupling did something: removed markers and the fast surface seeded spray.
+    EXPECT_GT(sprayed, 100u);
+    EXPECT_EQ(b.stageNames().back(), "oneWaySpray");
+}
+
+TEST(OneWayCoupling, PostProcessOverTheCacheGivesTheInRunSpray)
+{
+    test::TempDir dir("spraypost");
+    // No marker removal: the in-run spray is seeded only from the surface, as the post-process.
+    const std::string text = damBreak(
+        R"({"coupling": "one_way", "surface_emission": {"speed": 1.0}})", 8,
+        R"(, "particle_level_set": {"removed_particles": false})");
+    const Scene scene = parseScene(text, dir.path.string());
+    RunOptions run;
+    run.outDir = (dir.path / "cache").string();
+    runScene(scene, run);
+    SprayPostOptions post;
+    post.cacheDir = run.outDir;
+    post.outDir = (dir.path / "post").string();
+    const SprayPostResult r = runSprayPost(scene, post);
+    ASSERT_EQ(r.frames, 8);
+    auto read = [](const std::string& path, const char* grid) {
+        openvdb::io::File file(path);
+        file.open(false);
+        auto g = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid(grid));
+        file.close();
+        std::vector<uint8_t> keepKind;
+        ParticleSet p = fromPointsGrid(*g);
+        std::map<int64_t, Vec3f> byId;
+        for (size_t i = 0; i < p.size(); ++i) byId[p.id[i]] = p.position[i];
+        return byId;
+    };
+    size_t compared = 0;
+    for (int f = 1; f <= 8; ++f) {
+        const auto inRun = read(framePath(run.outDir, scene.name, f), "spray");
+        const auto postRun = read(sprayFramePath(post.outDir, scene.name, f), "spray");
+        ASSERT_EQ(inRun.size(), postRun.size()) << "frame " << f;
+        for (const auto& [id, x] : inRun) {
+            auto it = postRun.find(id);
+            ASSERT_NE(it, postRun.end()) << "frame " << f << " id " << id;
+            EXPECT_LT((it->second - x).length(), 1e-5f) << "frame " << f << " id " << id;
+            ++compared;
+        }
+    }
+    EXPECT_GT(compared, 100u);
+}
+
+TEST(OneWayCoupling, PostProcessRefusesAMissingCacheWithTheFolderNamed)
+{
+    test::TempDir dir("spraypost_missing");
+    const Scene scene = parseScene(damBreak(R"({"coupling": "off"})", 2), "/");
+    SprayPostOptions post;
+    post.cacheDir = (dir.path / "nothing").string();
+    try {
+        runSprayPost(scene, post);
+        FAIL() << "expected InputError";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(post.cacheDir), std::string::npos) << e.what();
+    }
+}
+
+namespace {
+
+/// A closed 0.6 x 0.6 x 0.3 m tank of 5 cm cells with a pool 0.2 m deep.
+std::string poolScene(const std::string& spray, int frames, const std::string& domain =
+                      R"("min": [0,0,0], "max": [0.6,0.6,0.3])")
+{
+    return R"({ "name": "pool", "domain": { )" + domain + R"(, "voxel_size": 0.05,
+      "boundary": {"y+": "wall"} },
+      "time": { "fps": 24, "frames": )" + std::to_string(frames) + R"( },
+      "physics": { "gravity": [0, -9.81, 0] },
+      "liquid": { "initial": [ { "type": "box", "min": [-1,-1,-1], "max": [9,0.2,9] } ],
+                  "volume_control": {"enabled": false} },
+      "spray": )" + spray + "}";
+}
+
+} // namespace
+
+/// A layer of spray 3 cells thick over the whole pool (a narrower block would be a column of
+/// water on water, which spreads). Density targeting with expansion only holds the layer's top,
+/// where cells are half full, at zero divergence; PIC (flip_ratio 0) keeps the particles' own
+/// noise out: with FLIP the layer holds its height (median within 1 mm) but its particles
+/// jitter at about 3 cm/s (median, measured), the noise FLIP preserves.
+TEST(TwoWayCoupling, SprayAtItsTargetDensityRestsOnThePool)
+{
+    const Scene scene = parseScene(poolScene(R"({"coupling": "two_way", "conversion": false,
+        "density_targeting": true, "expansion_only": true, "flip_ratio": 0,
+        "initial": [{"type": "box", "min": [0, 0.2, 0], "max": [0.6, 0.35, 0.3],
+                     "particles_per_cell": 8}]})", 24), "/");
+    Simulation sim(scene);
+    auto heights = [](const SimState& s) {
+        std::vector<float> y;
+        for (size_t i = 0; i < s.particles.size(); ++i)
+            if (s.particles.kind[i] == ParticleKind::Spray) y.push_back(s.particles.position[i][1]);
+        std::sort(y.begin(), y.end());
+        return y;
+    };
+    const auto y0 = heights(sim.state());
+    ASSERT_GT(y0.size(), 500u);
+    for (int f = 0; f < 24; ++f) sim.advanceFrame();
+    const auto y1 = heights(sim.state());
+    double speed = 0;
+    const ParticleSet& p = sim.state().particles;
+    for (size_t i = 0; i < p.size(); ++i)
+        if (p.kind[i] == ParticleKind::Spray) speed = std::max(speed, double(p.velocity[i].length()));
+    EXPECT_LT(speed, 1e-2);
+    ASSERT_GT(y1.size(), y0.size() / 2);
+    EXPECT_NEAR(y1[y1.size() / 2], y0[y0.size() / 2], 0.05);
+}
+
+TEST(TwoWayCoupling, ABlobThrownIntoAStillPoolHandsOverItsHorizontalMomentum)
+{
+    const Scene scene = parseScene(poolScene(R"({"coupling": "two_way", "conversion": false,
+        "initial": [{"type": "sphere", "center": [0.6, 0.32, 0.15], "radius": 0.08,
+                     "particles_per_cell": 8, "velocity": [2, 0, 0]}]})", 12,
+        R"("min": [0,0,0], "max": [2.4,0.6,0.3])"), "/");
+    Simulation sim(scene);
+    const double p0 = momentumX(sim.state(), 8);
+    const size_t n0 = sprayCount(sim.state());
+    ASSERT_GT(p0, 0.0);
+    for (int f = 0; f < 12; ++f) sim.advanceFrame();
+    const double p1 = momentumX(sim.state(), 8);
+    // Most of the blob has reached the liquid: the hand-over happened.
+    EXPECT_LT(sprayCount(sim.state()), n0 / 2);
+    EXPECT_NEAR(p1 / p0, 1.0, 0.05) << "p0 " << p0 << " p1 " << p1;
+}
+
+TEST(TwoWayCoupling, ConvertingADenseBlobKeepsTheVolume)
+{
+    const Scene scene = parseScene(R"({ "name": "blob", "domain": { "min": [0,0,0],
+        "max": [0.8,0.8,0.8], "voxel_size": 0.05, "boundary": {"y+": "wall"} },
+      "time": { "fps": 24, "frames": 2 }, "physics": { "gravity": [0, 0, 0] },
+      "liquid": { "initial": [ { "type": "box", "min": [-1,-1,-1], "max": [9,0.1,9] } ],
+                  "volume_control": {"enabled": false} },
+      "spray": {"coupling": "two_way", "conversion": true,
+        "initial": [{"type": "box", "min": [0.2, 0.3, 0.2], "max": [0.6, 0.6, 0.6],
+                     "particles_per_cell": 8}]} })", "/");
+    Simulation sim(scene);
+    const double dx3 = 0.05 * 0.05 * 0.05;
+    auto total = [&](const SimState& s) {
+        return liquidVolume(s) + double(sprayCount(s)) * dx3 / 8;
+    };
+    const double v0 = total(sim.state()), spray0 = double(sprayCount(sim.state()));
+    sim.advanceFrame();
+    const double v1 = total(sim.state());
+    // Most of the blob became liquid, and the total volume held.
+    EXPECT_LT(double(sprayCount(sim.state())), 0.5 * spray0);
+    EXPECT_NEAR(v1 / v0, 1.0, 0.05) << "v0 " << v0 << " v1 " << v1;
+}
+
+TEST(Foam, IdsPersistAndFoamStaysOnTheSurface)
+{
+    const Scene scene = parseScene(damBreak(R"({"coupling": "one_way"})", 24), "/");
+    Simulation sim(scene);
+    std::map<int64_t, float> lastAge;
+    size_t seen = 0, persisted = 0;
+    for (int f = 1; f <= 24; ++f) {
+        sim.advanceFrame();
+        const SimState& s = sim.state();
+        const ParticleSet& foam = s.foam;
+        auto phi = s.surface->getConstAccessor();
+        std::map<int64_t, float> age;
+        for (size_t i = 0; i < foam.size(); ++i) {
+            ASSERT_EQ(foam.kind[i], ParticleKind::Foam);
+            const float d = openvdb::tools::BoxSampler::sample(
+                phi, s.xform->worldToIndex(openvdb::Vec3d(foam.position[i])));
+            EXPECT_GT(d, -s.voxelSize()) << "foam " << foam.id[i] << " frame " << f;
+            age[foam.id[i]] = foam.age[i];
+            auto it = lastAge.find(foam.id[i]);
+            if (it != lastAge.end()) {
+                EXPECT_NEAR(foam.age[i] - it->second, 1.0 / 24, 1e-4);
+                ++persisted;
+            }
+            EXPECT_LE(foam.age[i], 2.0f + 1e-4f);
+        }
+        seen += foam.size();
+        lastAge = age;
+    }
+    EXPECT_GT(seen, 0u);
+    EXPECT_GT(persisted, 0u);
+}
