@@ -52,8 +52,9 @@ bool sameTree(const TreeT& a, const TreeT& b)
 
 double rho() { return 1000.0; }
 
-/// Horizontal momentum (kg m/s) of the liquid (x faces whose two cells average phi < 0) and of the
-/// SPH particles (m_p = rho dx^3 / n_t each).
+/// Horizontal momentum (kg m/s) of the liquid (x faces weighted by their liquid fraction
+/// clamp(1/2 - phi_f / dx, 0, 1), phi_f the mean of their two cells, as liquidVolume weighs
+/// cells) and of the SPH particles (m_p = rho dx^3 / n_t each).
 double momentumX(const SimState& s, double nt)
 {
     const double dx = s.voxelSize(), cell = rho() * dx * dx * dx;
@@ -62,8 +63,8 @@ double momentumX(const SimState& s, double nt)
     for (auto it = s.velocity->cbeginValueOn(); it; ++it) {
         const openvdb::Coord c = it.getCoord();
         if (!s.inDomain(c) || c.x() == 0) continue;
-        if (0.5 * (phi.getValue(c) + phi.getValue(c.offsetBy(-1, 0, 0))) < 0)
-            liquid += cell * (*it)[0];
+        const double f = 0.5 * (phi.getValue(c) + phi.getValue(c.offsetBy(-1, 0, 0)));
+        liquid += cell * std::clamp(0.5 - f / dx, 0.0, 1.0) * (*it)[0];
     }
     double spray = 0;
     for (size_t i = 0; i < s.particles.size(); ++i)

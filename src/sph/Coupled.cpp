@@ -10,6 +10,12 @@
 /// liquid cell and a p = 0 air cell; a face between a liquid and an SPH cell is an ordinary
 /// stencil with the mean of their betas. The gradient updates the grid's faces that touch the
 /// liquid and the SPH faces; the gather takes the SPH faces back to the particles.
+///
+/// Deviation from method.md 5.5: the extrapolation does not hold the air faces the particles
+/// support at the spray's velocity. The liquid gets the spray's momentum through this solve's
+/// pressure and, at reincorporation, as an impulse; holding those faces would hand it over a
+/// second time through the next advection (a blob thrown into a pool then gave the liquid
+/// 1.5 times its momentum, measured; without it the sum stays within 4 %).
 #include "sph/CellRules.h"
 
 #include "core/Poisson.h"
@@ -34,9 +40,34 @@ void fillLiquid(SimState& s, const Scene& scene)
     });
 }
 
+/// Faces touching the liquid enter the solve with the grid's u*, so their "before" for the
+/// particles' FLIP change is u* too: a particle beside the liquid then takes the solve's push
+/// (u_new - u*) and keeps its own momentum, which reincorporation hands to the liquid, instead
+/// of being set to the liquid's velocity (u_new - u bar), which destroyed about half of a blob's
+/// momentum on impact.
+void keepGridVelocityAtLiquidFaces(SimState& s, const Scene& scene)
+{
+    tree::LeafManager<Vec3fTree> leaves(s.sph.rasterised->tree());
+    leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+        FluidBoundary fb(s, scene);
+        tree::ValueAccessor<const Vec3fTree> grid(s.velocity->tree());
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const Coord hi = it.getCoord();
+            Vec3f u = *it;
+            for (int a = 0; a < 3; ++a) {
+                Coord lo = hi;
+                lo[a] -= 1;
+                if (fb.isLiquid(lo) || fb.isLiquid(hi)) u[a] = grid.getValue(hi)[a];
+            }
+            it.setValue(u);
+        }
+    });
+}
+
 void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt,
                   SubstepDiagnostics& diag)
 {
+    keepGridVelocityAtLiquidFaces(s, scene);
     s.sph.velocity = s.sph.rasterised->deepCopy();
     s.sph.velocity->setName("sph_velocity");
     BoolTree::Ptr liquid = liquidUnknowns(s, scene);

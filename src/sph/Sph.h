@@ -85,7 +85,7 @@ struct Conversion {
     size_t cells = 0;     ///< cells whose phi the spray set
     size_t particles = 0; ///< SPH particles that became liquid (now negative markers)
 };
-/// Two-way: where the spray is dense (W >= n_t in a cell and its 26 neighbours, liquid counting
+/// Two-way: where the spray is dense (W >= 0.9 n_t in a cell and its 26 neighbours, liquid counting
 /// as full) it becomes level-set liquid (method.md 4.8). Returns what changed.
 Conversion convertDense(SimState& s, const Scene& scene, const Settings& st);
 

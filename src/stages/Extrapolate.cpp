@@ -8,15 +8,11 @@
 /// filled. This is the
 /// layer-by-layer form of PhysBAM's extrapolation (reference method.md section 5.5); it never
 /// crosses solid faces, which stay at the solid velocity (zero for walls and static colliders).
-/// In two-way coupling the air faces the spray's kernels reach are known too, at the spray's
-/// projected velocity, so the next advection carries the spray's push into the liquid.
 #include "core/Boundary.h"
 #include "core/Fields.h"
 #include "stages/Stage.h"
 
 #include <openvdb/tree/LeafManager.h>
-
-#include <memory>
 
 namespace spindrift {
 
@@ -52,17 +48,10 @@ private:
     /// Faces of liquid cells are known; solid faces are known and set to the solid velocity.
     void classify(SimState& s, KnownTree& known) const
     {
-        const bool sph = mScene.spray.twoWay() && s.sph.faceWeight && s.sph.velocity;
         tree::LeafManager<Vec3fTree> leaves(s.velocity->tree());
         leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
             FluidBoundary fb(s, mScene);
             tree::ValueAccessor<KnownTree> k(known);
-            using VAcc = tree::ValueAccessor<const Vec3fTree>;
-            std::unique_ptr<VAcc> sphWeight, sphU;
-            if (sph) {
-                sphWeight = std::make_unique<VAcc>(s.sph.faceWeight->tree());
-                sphU = std::make_unique<VAcc>(s.sph.velocity->tree());
-            }
             for (auto it = leaf.beginValueOn(); it; ++it) {
                 const Coord hi = it.getCoord();
                 Vec3f u = *it;
@@ -74,11 +63,6 @@ private:
                         u[a] = 0.0f;
                         bits |= (1 << a) | (1 << (kSolidShift + a));
                     } else if (fb.isLiquid(lo) || fb.isLiquid(hi)) {
-                        bits |= 1 << a;
-                    } else if (sph && sphWeight->getValue(hi)[a] > 0 && sphU->isValueOn(hi)) {
-                        // Two-way: faces the spray supports keep the spray's projected
-                        // velocity (method.md 5.5); the liquid's values do not overwrite it.
-                        u[a] = sphU->getValue(hi)[a];
                         bits |= 1 << a;
                     }
                 }

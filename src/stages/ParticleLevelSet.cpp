@@ -3,10 +3,13 @@
 /// @brief The particle level set's two stages: `advectParticles` (before `advect`, in the same
 /// velocity u^n) and `correctLevelSet` (after it): correction, reinitialisation, correction,
 /// radius adjustment, removal and reincorporation, deletion, and reseeding every N frames.
+#include "core/Boundary.h"
 #include "core/Fields.h"
 #include "core/MacSampler.h"
 #include "levelset/ParticleLevelSet.h"
 #include "stages/Stage.h"
+
+#include <openvdb/tools/Interpolation.h>
 
 #include <cmath>
 
@@ -39,19 +42,54 @@ private:
     bool mMoveSpray; ///< false: SPH particles, moved by sphMove
 };
 
-/// Two-way: spray that rejoins the liquid hands the grid the momentum the solve did not carry,
-/// m_p (v_p - u(x_p)), as a velocity increment split over the two faces of its cell per axis
-/// (method.md 4.7's impulse, relative to the liquid's velocity there).
+/// Two-way: spray that rejoins the liquid hands the grid its momentum m_p v_p (method.md 4.7's
+/// impulse), as a velocity increment split over the two faces per axis of the liquid cell under
+/// it. The solve never carried it: faces touching the liquid keep the grid's velocity there,
+/// and the particle's volume does not become level set (a marker adds none), so counting the
+/// liquid's velocity at the particle as already carried lost about a quarter of a blob's
+/// momentum on impact.
 void transferRejoinedMomentum(SimState& s, const Scene& scene, const RemovalLog& log)
 {
     if (log.rejoinedSpray.empty()) return;
     const float share = float(0.5 / scene.spray.targetParticlesPerCell);
-    MacSampler u(*s.velocity);
+    const float dx = float(s.voxelSize());
+    FluidBoundary fb(s, scene);
+    auto phi = s.surface->getConstAccessor();
+    auto phiAt = [&](const Vec3f& x) {
+        return tools::BoxSampler::sample(phi, s.xform->worldToIndex(Vec3d(x)));
+    };
     std::vector<Vec3f> dv;
-    for (const auto& e : log.rejoinedSpray) dv.push_back(share * (e.velocity - u(e.position)));
+    std::vector<Coord> cell;
+    for (const auto& e : log.rejoinedSpray) {
+        // The liquid cell one cell under the surface below the particle: its faces are kept by
+        // the projection and the extrapolation (an air face's push would be overwritten).
+        const Vec3f& x = e.position;
+        Vec3f n(phiAt(x + Vec3f(0.5f * dx, 0, 0)) - phiAt(x - Vec3f(0.5f * dx, 0, 0)),
+                phiAt(x + Vec3f(0, 0.5f * dx, 0)) - phiAt(x - Vec3f(0, 0.5f * dx, 0)),
+                phiAt(x + Vec3f(0, 0, 0.5f * dx)) - phiAt(x - Vec3f(0, 0, 0.5f * dx)));
+        if (n.length() > 1e-12f) n.normalize();
+        Coord c = s.xform->worldToIndexCellCentered(Vec3d(x - (phiAt(x) + dx) * n));
+        if (!fb.isLiquid(c)) {
+            Coord best = c;
+            float deepest = 0;
+            for (int a = 0; a < 3; ++a)
+                for (int side = -1; side <= 1; side += 2) {
+                    Coord b = c;
+                    b[a] += side;
+                    if (fb.isLiquid(b) && fb.phi(b) < deepest) {
+                        deepest = fb.phi(b);
+                        best = b;
+                    }
+                }
+            c = best;
+        }
+        if (!fb.isLiquid(c)) continue; // no liquid near: nothing to push
+        dv.push_back(share * e.velocity);
+        cell.push_back(c);
+    }
     auto acc = s.velocity->getAccessor();
     for (size_t k = 0; k < dv.size(); ++k) {
-        const Coord c = s.xform->worldToIndexCellCentered(Vec3d(log.rejoinedSpray[k].position));
+        const Coord c = cell[k];
         for (int a = 0; a < 3; ++a) {
             Coord hi = c;
             hi[a] += 1;
