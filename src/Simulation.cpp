@@ -64,11 +64,12 @@ void Simulation::buildStages()
     const SpraySpec& spray = mScene.spray;
     // SPH alone with no level-set liquid needs none of the grid stages.
     const bool grid = !(spray.coupling == SpraySpec::Coupling::SphOnly &&
-                        mScene.liquid.initial.empty());
+                        mScene.liquid.initial.empty() && mScene.liquid.sources.empty());
     if (grid) {
         if (mScene.pls.enabled) mStages.push_back(makeAdvectParticlesStage(mScene));
         mStages.push_back(makeAdvectStage(mScene));
         if (mScene.pls.enabled) mStages.push_back(makeCorrectLevelSetStage(mScene));
+        if (!mScene.liquid.sources.empty()) mStages.push_back(makeLiquidSourcesStage(mScene));
         const auto& g = mScene.physics.gravity;
         if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
             mStages.push_back(makeForcesStage(mScene));

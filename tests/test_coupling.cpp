@@ -171,12 +171,12 @@ std::string poolScene(const std::string& spray, int frames, const std::string& d
 /// A layer of spray 3 cells thick over the whole pool (a narrower block would be a column of
 /// water on water, which spreads). Density targeting with expansion only holds the layer's top,
 /// where cells are half full, at zero divergence; PIC (flip_ratio 0) keeps the particles' own
-/// noise out: with FLIP the layer holds its height (median within 1 mm) but its particles
-/// jitter at about 3 cm/s (median, measured), the noise FLIP preserves.
+/// noise out: with FLIP the particles keep the noise FLIP preserves, move at up to 0.6 m/s and
+/// the layer settles 3.7 cm (three quarters of a cell) in 1 s (measured).
 TEST(TwoWayCoupling, SprayAtItsTargetDensityRestsOnThePool)
 {
     const Scene scene = parseScene(poolScene(R"({"coupling": "two_way", "conversion": false,
-        "density_targeting": true, "expansion_only": true, "flip_ratio": 0,
+        "target_particles_per_cell": 8, "density_targeting": true, "expansion_only": true, "flip_ratio": 0,
         "initial": [{"type": "box", "min": [0, 0.2, 0], "max": [0.6, 0.35, 0.3],
                      "particles_per_cell": 8}]})", 24), "/");
     Simulation sim(scene);
@@ -203,7 +203,7 @@ TEST(TwoWayCoupling, SprayAtItsTargetDensityRestsOnThePool)
 TEST(TwoWayCoupling, ABlobThrownIntoAStillPoolHandsOverItsHorizontalMomentum)
 {
     const Scene scene = parseScene(poolScene(R"({"coupling": "two_way", "conversion": false,
-        "initial": [{"type": "sphere", "center": [0.6, 0.32, 0.15], "radius": 0.08,
+        "target_particles_per_cell": 8, "initial": [{"type": "sphere", "center": [0.6, 0.32, 0.15], "radius": 0.08,
                      "particles_per_cell": 8, "velocity": [2, 0, 0]}]})", 12,
         R"("min": [0,0,0], "max": [2.4,0.6,0.3])"), "/");
     Simulation sim(scene);
@@ -224,7 +224,7 @@ TEST(TwoWayCoupling, ConvertingADenseBlobKeepsTheVolume)
       "time": { "fps": 24, "frames": 2 }, "physics": { "gravity": [0, 0, 0] },
       "liquid": { "initial": [ { "type": "box", "min": [-1,-1,-1], "max": [9,0.1,9] } ],
                   "volume_control": {"enabled": false} },
-      "spray": {"coupling": "two_way", "conversion": true,
+      "spray": {"coupling": "two_way", "conversion": true, "target_particles_per_cell": 8,
         "initial": [{"type": "box", "min": [0.2, 0.3, 0.2], "max": [0.6, 0.6, 0.6],
                      "particles_per_cell": 8}]} })", "/");
     Simulation sim(scene);
@@ -270,4 +270,49 @@ TEST(Foam, IdsPersistAndFoamStaysOnTheSurface)
     }
     EXPECT_GT(seen, 0u);
     EXPECT_GT(persisted, 0u);
+}
+
+namespace {
+
+/// A sheet 1.5 cells thick falling 0.3 m onto a block (4 cm cells), volume control off.
+std::string sheetScene(const std::string& spray)
+{
+    return R"({ "name": "sheet", "domain": { "min": [0,0,0], "max": [0.8,0.6,0.4],
+      "voxel_size": 0.04, "boundary": {"y+": "open"} },
+      "time": { "fps": 24, "frames": 24 }, "physics": { "gravity": [0, -9.81, 0] },
+      "liquid": { "initial": [ { "type": "box", "min": [0.2, 0.44, 0], "max": [0.6, 0.5, 0.4] } ],
+                  "volume_control": {"enabled": false} },
+      "colliders": [ { "type": "box", "min": [0.3, -1, -1], "max": [0.5, 0.16, 9] } ],
+      "spray": )" + spray + "}";
+}
+
+/// |V / V(0) - 1| of liquid (+ spray when @a withSpray) after 1 s, and the largest on the way.
+std::pair<double, double> volumeChange(const Scene& scene, bool withSpray)
+{
+    Simulation sim(scene);
+    const double v0 = liquidVolume(sim.state());
+    double worst = 0, last = 0;
+    for (int f = 0; f < scene.time.frames; ++f) {
+        const FrameStats st = sim.advanceFrame();
+        last = std::abs((st.liquidVolume + (withSpray ? st.sprayVolume : 0.0)) / v0 - 1);
+        worst = std::max(worst, last);
+    }
+    return {last, worst};
+}
+
+} // namespace
+
+/// The sheet breaks up on the block: the level set alone loses all of it within 1 s. With
+/// two-way coupling the removed markers carry it as spray; on the way down, before markers are
+/// removed, the sum dips (by up to 16 %, measured), at 1 s it is back within 5 %.
+TEST(TwoWayCoupling, SprayCarriesTheVolumeAThinSheetLosesOnImpact)
+{
+    const auto alone = volumeChange(parseScene(sheetScene(R"({"coupling": "off"})"), "/"), false);
+    const auto coupled =
+        volumeChange(parseScene(sheetScene(R"({"coupling": "two_way"})"), "/"), true);
+    std::printf("thin sheet onto a block: after 1 s the level set alone has changed volume by "
+                "%.1f %%, level set + spray (two-way) by %.1f %% (largest on the way %.1f %%)\n",
+                100 * alone.first, 100 * coupled.first, 100 * coupled.second);
+    EXPECT_GT(alone.first, 0.5);
+    EXPECT_LT(coupled.first, 0.05);
 }

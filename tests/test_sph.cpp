@@ -340,13 +340,14 @@ TEST(SphScene, EverySprayKeySurvivesTheRoundTrip)
 TEST(SphCoupled, RemovedLiquidMarkersBecomeSphParticlesAndStayInTheTank)
 {
     // The tiny dam break with the particle level set: its escaped liquid-side markers are
-    // removed to spray, which the SPH stages now move (one_way: the grid is not changed yet).
+    // removed to spray, and one-way coupling copies them into its SPH spray, which the frame's
+    // spray pass moves (the grid is not changed).
     const Scene scene =
         parseScene(test::tinyScene("coupled", 24, R"(, "spray": { "coupling": "one_way" })"), "/tmp");
     Simulation sim(scene);
     const auto names = sim.stageNames();
     EXPECT_NE(std::find(names.begin(), names.end(), "correctLevelSet"), names.end());
-    EXPECT_NE(std::find(names.begin(), names.end(), "sphSolve"), names.end());
+    EXPECT_NE(std::find(names.begin(), names.end(), "oneWaySpray"), names.end());
     size_t most = 0;
     for (int f = 0; f < scene.time.frames; ++f) {
         const FrameStats st = sim.advanceFrame();
@@ -355,7 +356,9 @@ TEST(SphCoupled, RemovedLiquidMarkersBecomeSphParticlesAndStayInTheTank)
         EXPECT_NEAR(st.sprayVolume, double(st.sprayParticles) * dx * dx * dx / 8, 1e-15);
     }
     EXPECT_GT(most, 0u) << "no spray: the test would prove nothing";
-    const Bounds b = sprayBounds(sim.state());
+    SimState spray;
+    spray.particles = sim.state().spray;
+    const Bounds b = sprayBounds(spray);
     for (int a = 0; a < 3; ++a) {
         if (b.count == 0) break;
         EXPECT_GE(b.min[a], scene.domain.min[a]);

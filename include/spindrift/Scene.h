@@ -97,8 +97,15 @@ struct VolumeControlSpec {
     double timeConstant = 0.05; ///< tau (s): how fast a volume error is returned
 };
 
+/// A liquid source: while start <= t < end its shape is filled with liquid moving at its velocity.
+struct LiquidSourceSpec {
+    ShapeSpec shape;
+    double start = 0, end = std::numeric_limits<double>::infinity();
+};
+
 struct LiquidSpec {
     std::vector<ShapeSpec> initial;
+    std::vector<LiquidSourceSpec> sources;
     VolumeControlSpec volumeControl;
 };
 

@@ -42,16 +42,18 @@ namespace {
 /// taller (x, y). The column spans the domain's depth (z) either way, so it touches the same
 /// walls and, for the 6 bench frames, reaches neither the far wall nor the top: the water and its
 /// motion are identical, only the empty box grows.
-Scene damBreak(int cells, double scale, int frames, bool pls = true)
+Scene damBreak(int cells, double scale, int frames, bool pls = true,
+               const char* coupling = "off")
 {
-    char text[1200];
+    char text[1400];
     const double dx = 1.6 / cells;
     std::snprintf(text, sizeof(text), R"({ "name": "bench_dam",
         "domain": { "min": [0,0,0], "max": [%g,%g,%g], "voxel_size": %.17g },
         "time": { "fps": 24, "frames": %d },
         "particle_level_set": { "enabled": %s },
+        "spray": { "coupling": "%s" },
         "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.4,0.4] } ] } })",
-                  1.6 * scale, 0.6 * scale, 0.4, dx, frames, pls ? "true" : "false");
+                  1.6 * scale, 0.6 * scale, 0.4, dx, frames, pls ? "true" : "false", coupling);
     return parseScene(text, "/");
 }
 
@@ -79,6 +81,7 @@ struct DamResult {
     double markerSubsteps = 0;    ///< sum over substeps of the markers moved and corrected
     double particleBytes = 0;     ///< ParticleSet memory at the end
     uint64_t markers = 0;
+    uint64_t spray = 0;           ///< most SPH particles in a frame
     double sortSeconds = 0;       ///< ParticleSet::sortByLeaf on the final particles
     double indexGridSeconds = 0;  ///< tools::createPointIndexGrid on the same positions
 };
@@ -105,9 +108,10 @@ double bestOfThree(F&& f)
     return best;
 }
 
-DamResult runDam(int cells, double scale, int frames, bool pls = true)
+DamResult runDam(int cells, double scale, int frames, bool pls = true,
+                 const char* coupling = "off")
 {
-    const Scene scene = damBreak(cells, scale, frames, pls);
+    const Scene scene = damBreak(cells, scale, frames, pls, coupling);
     Simulation sim(scene);
     DamResult r;
     double total = 0;
@@ -122,6 +126,7 @@ DamResult runDam(int cells, double scale, int frames, bool pls = true)
         }
         r.markerSubsteps += double(st.markerParticles) * st.substeps;
         r.markers = st.markerParticles + st.sprayParticles + st.bubbleParticles;
+        r.spray = std::max<uint64_t>(r.spray, st.sprayParticles);
         r.liquidVoxels = st.liquidVoxels + st.velocityVoxels;
     }
     r.secondsPerFrame = total / frames;
@@ -360,6 +365,35 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
                          st.pressureIterationsTotal, st.pressureSolveSeconds, perIt);
             std::fflush(out);
         }
+    std::fprintf(out, "\n");
+
+    // The dam break's splash two-way coupled against the same run with spray off: the front
+    // hits the far wall near frame 12, so 16 frames.
+    const int splashFrames = 16;
+    std::fprintf(out, "## Two-way coupled splash: the dam break above, %d frames, spray "
+                      "\"two_way\" against \"off\"\n\n"
+                      "| cells across | spray | s/frame | spray particles (max) | advect %% | "
+                      "particle level set %% | project %% | SPH stages %% | share spray adds |\n"
+                      "|---|---|---|---|---|---|---|---|---|\n",
+                 splashFrames);
+    for (int n : sizes) {
+        const DamResult off = runDam(n, 1.0, splashFrames, true, "off");
+        const DamResult two = runDam(n, 1.0, splashFrames, true, "two_way");
+        for (const DamResult* r : {&off, &two}) {
+            auto share = [&](const char* k) { return r->stageShare.count(k) ? r->stageShare.at(k) : 0.0; };
+            const double sph = share("sphMove") + share("sphWeights") + share("sphRasterise") +
+                               share("sphGather") + share("convertSpray") + share("foam");
+            std::fprintf(out, "| %d | %s | %.3f | %llu | %.0f | %.0f | %.0f | %.0f | %s |\n", n,
+                         r == &off ? "off" : "two_way", r->secondsPerFrame,
+                         (unsigned long long)r->spray, share("advect"),
+                         share("advectParticles") + share("correctLevelSet"),
+                         share("project") + share("coupledProject"), sph,
+                         r == &off ? "" : (std::to_string(int(std::lround(
+                                               100.0 * (two.secondsPerFrame / off.secondsPerFrame - 1)))) +
+                                           " %").c_str());
+            std::fflush(out);
+        }
+    }
     std::fprintf(out, "\n");
     {
         // Diffuse SPH last: its blocks are the run's largest allocations, and a child process

@@ -3,6 +3,8 @@
 /// @brief Scene sections `liquid`, `colliders` and `particle_level_set`, and the shapes they list.
 #include "scene/SceneJson.h"
 
+#include <cmath>
+
 #include <algorithm>
 #include <iterator>
 
@@ -123,16 +125,40 @@ Json shapesToJson(const std::vector<ShapeSpec>& shapes)
 
 LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir)
 {
-    const Json& liquid = getObject("", root, "liquid", {"initial", "volume_control"});
+    const Json& liquid = getObject("", root, "liquid", {"initial", "sources", "volume_control"});
     LiquidSpec l;
     l.initial = parseShapes("liquid.initial", find(liquid, "initial"), baseDir);
+    if (const Json* list = find(liquid, "sources")) {
+        const std::string path = "liquid.sources";
+        if (!list->is_array()) failValue(path, "expected an array", *list);
+        for (std::size_t i = 0; i < list->size(); ++i) {
+            const std::string p = element(path, i);
+            const Json& j = (*list)[i];
+            LiquidSourceSpec src;
+            src.shape = parseShape(p, j, baseDir, {"start", "end"});
+            src.start = getNumber(p, j, "start", 0.0, kNonNegative);
+            src.end = getNumber(p, j, "end", src.end, kNonNegative);
+            if (!(src.end > src.start))
+                failValue(child(p, "end"), "must be > start (" + formatNumber(src.start) + ")",
+                          *find(j, "end"));
+            l.sources.push_back(src);
+        }
+    }
     l.volumeControl = parseVolumeControl(liquid);
     return l;
 }
 
 Json liquidToJson(const LiquidSpec& l)
 {
+    Json sources = Json::array();
+    for (const auto& src : l.sources) {
+        Json j = shapeToJson(src.shape);
+        j["start"] = src.start;
+        if (!std::isinf(src.end)) j["end"] = src.end;
+        sources.push_back(j);
+    }
     return {{"initial", shapesToJson(l.initial)},
+            {"sources", sources},
             {"volume_control", {{"enabled", l.volumeControl.enabled},
                                 {"time_constant", l.volumeControl.timeConstant}}}};
 }

@@ -8,7 +8,6 @@
 /// drift-free for a particle held at rest.
 #include "sph/Sph.h"
 
-#include "core/Boundary.h"
 #include "core/MacSampler.h"
 
 #include <openvdb/tools/Interpolation.h>
@@ -31,7 +30,6 @@ void gather(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, 
         tree::ValueAccessor<const Vec3fTree> ubar(s.sph.rasterised->tree());
         tree::ValueAccessor<const FloatTree> w(s.sph.weight->tree());
         MacSampler pic(*s.sph.velocity);
-        FluidBoundary fb(s, scene);
         std::unique_ptr<tree::ValueAccessor<const Vec3fTree>> spread;
         if (s.sph.spread) spread = std::make_unique<tree::ValueAccessor<const Vec3fTree>>(s.sph.spread->tree());
         for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -42,10 +40,6 @@ void gather(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, 
             for (int a = 0; a < 3; ++a) {
                 double num = 0, den = 0, var = 0;
                 forFaces(K, x, a, [&](const Coord& c, float k) {
-                    // Solid faces carry no change the particle should share: counting their
-                    // zero would hand a particle beside a wall only part of the pressure's
-                    // push (particles at walls fell at about g / 3).
-                    if (fb.isSolidFace(c, a)) return;
                     num += k * double(unew.getValue(c)[a] - ubar.getValue(c)[a]);
                     if (spread) var += k * double(spread->getValue(c)[a]);
                     den += k;
@@ -55,19 +49,7 @@ void gather(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, 
                     variance += var / den;
                 }
             }
-            // The densest of the particle's 8 nearest cells: a particle on the surface of a
-            // dense body (its own cell half empty) follows the body; only a particle with no
-            // dense cell near it slips. W beyond a wall mirrors the cell inside it.
-            const Coord base(int(std::floor(x[0])), int(std::floor(x[1])), int(std::floor(x[2])));
-            float Wp = 0;
-            for (int d = 0; d < 8; ++d) {
-                Coord c = base.offsetBy(d & 1, (d >> 1) & 1, (d >> 2) & 1);
-                for (int a = 0; a < 3; ++a) {
-                    if (st.wall[2 * a] && c[a] < 0) c[a] = 0;
-                    if (st.wall[2 * a + 1] && c[a] > st.cells[a] - 1) c[a] = st.cells[a] - 1;
-                }
-                Wp = std::max(Wp, w.getValue(c));
-            }
+            const float Wp = tools::BoxSampler::sample(w, Vec3d(x));
             const float slip = std::min(1.0f, std::max(0.0f, Wp - nb) / span);
             Vec3f v = p.velocity[i] + slip * dv;
             // Global blend, and the paper's per-particle one: the local velocity spread over

@@ -39,6 +39,8 @@ std::vector<std::unique_ptr<Stage>> makeSphStages(const Scene& scene);
 /// sphGather and, with spray.conversion, convertSpray (stages/Sph.cpp).
 std::vector<std::unique_ptr<Stage>> makeTwoWayStages(const Scene& scene,
                                                      std::unique_ptr<Stage> extrapolate);
+/// Liquid sources filling their shapes (stages/Sources.cpp).
+std::unique_ptr<Stage> makeLiquidSourcesStage(const Scene& scene);
 /// Surfaced bubbles riding the surface (stages/Foam.cpp).
 std::unique_ptr<Stage> makeFoamStage(const Scene& scene);
 
