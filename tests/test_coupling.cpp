@@ -316,3 +316,22 @@ TEST(TwoWayCoupling, SprayCarriesTheVolumeAThinSheetLosesOnImpact)
     EXPECT_GT(alone.first, 0.5);
     EXPECT_LT(coupled.first, 0.05);
 }
+
+TEST(CouplingScenes, FigureScenesLoadTheirCollidersAndRunAFrameWithLiquidFromTheirSources)
+{
+    for (const char* name : {"fig3_glass", "fig4_bowl", "fig4_bowl_levelset", "fig5_sources"}) {
+        Scene scene = loadScene(std::string(SPINDRIFT_SOURCE_DIR) + "/scenes/" + name + ".json");
+        scene.time.frames = 1;
+        Simulation sim(scene);
+        const double before = liquidVolume(sim.state());
+        const FrameStats st = sim.advanceFrame();
+        // Each pours from a liquid source: one frame adds its flux (at least half of it: the
+        // stream is still forming).
+        const LiquidSourceSpec& src = scene.liquid.sources.at(0);
+        const auto& s = src.shape;
+        const double area = (s.max[0] - s.min[0]) * (s.max[2] - s.min[2]);
+        const double volume = (s.max[0] - s.min[0]) * (s.max[1] - s.min[1]) * (s.max[2] - s.min[2]);
+        EXPECT_GT(st.liquidVolume - before, 0.5 * volume) << name << " area " << area;
+        if (!scene.colliders.empty()) EXPECT_TRUE(sim.state().collider) << name;
+    }
+}

@@ -96,9 +96,10 @@ int main(int argc, char** argv)
         const double a = 0.5 * M_PI * i / arc;
         bowl.emplace_back(i == arc ? 0.0 : (R - t) * std::cos(a), (R - t) * std::sin(a));
     }
-    // Glass: outer radius 0.09 m, height 0.24 m, 1.5 cm wall, 3 cm base, centred at (0.3, 0.3).
+    // Glass: outer radius 0.11 m, height 0.24 m, 3.5 cm wall (the walls must outlast resampling
+    // at the scene's 2 cm cells), 4 cm base, centred at (0.3, 0.3).
     const std::vector<std::pair<double, double>> glass = {
-        {0.0, 0.0}, {0.09, 0.0}, {0.09, 0.24}, {0.075, 0.24}, {0.075, 0.03}, {0.0, 0.03}};
+        {0.0, 0.0}, {0.11, 0.0}, {0.11, 0.24}, {0.075, 0.24}, {0.075, 0.04}, {0.0, 0.04}};
 
     const bool ok = write(revolve(bowl, 0.4, 0.4, 64), "bowl", dir + "/bowl.vdb", voxel) &&
                     write(revolve(glass, 0.3, 0.3, 64), "glass", dir + "/glass.vdb", voxel);
