@@ -348,12 +348,16 @@ TEST(SphCoupled, RemovedLiquidMarkersBecomeSphParticlesAndStayInTheTank)
     const auto names = sim.stageNames();
     EXPECT_NE(std::find(names.begin(), names.end(), "correctLevelSet"), names.end());
     EXPECT_NE(std::find(names.begin(), names.end(), "oneWaySpray"), names.end());
+    // Coupled spray is the removed markers: its target follows their density, 3/4 per cell.
+    EXPECT_EQ(scene.spray.targetParticlesPerCell, 0.75 * scene.pls.particlesPerCell);
     size_t most = 0;
     for (int f = 0; f < scene.time.frames; ++f) {
         const FrameStats st = sim.advanceFrame();
         most = std::max<size_t>(most, st.sprayParticles);
         const double dx = sim.state().voxelSize();
-        EXPECT_NEAR(st.sprayVolume, double(st.sprayParticles) * dx * dx * dx / 8, 1e-15);
+        EXPECT_NEAR(st.sprayVolume,
+                    double(st.sprayParticles) * dx * dx * dx / scene.spray.targetParticlesPerCell,
+                    1e-15);
     }
     EXPECT_GT(most, 0u) << "no spray: the test would prove nothing";
     SimState spray;
