@@ -41,6 +41,18 @@ BoolTree::Ptr liquidUnknowns(const SimState& s, const Scene& scene)
     return mask;
 }
 
+FloatTree::Ptr pressureInPascal(const Vector& q, const Int32Tree& index, double density,
+                                double dx, double dt)
+{
+    FloatTree::Ptr p = tools::poisson::createTreeFromVector<float>(q, index, 0.0f);
+    const float scale = float(density * dx / dt);
+    tree::LeafManager<FloatTree> leaves(*p);
+    leaves.foreach([scale](FloatTree::LeafNodeType& leaf, size_t) {
+        for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(*it * scale);
+    });
+    return p;
+}
+
 namespace {
 
 /// Plain preconditioned CG from the current @a q, stopping only on convergence or the

@@ -85,6 +85,10 @@ void assemblePoisson(const openvdb::Int32Tree& index, PoissonMatrix& A, PoissonV
 /// of the singular system (a closed, full tank).
 void fixNeumannBodies(PoissonMatrix& A, PoissonVector& b, const std::vector<uint8_t>& dirichlet);
 
+/// The solution as a tree over @a index, in Pascal: p = q rho dx / dt.
+openvdb::FloatTree::Ptr pressureInPascal(const PoissonVector& q, const openvdb::Int32Tree& index,
+                                         double density, double dx, double dt);
+
 /// PCG to the scene's tolerance with its preconditioner (IC(0) or Jacobi); continues past
 /// pcg::solve's early stop on a growing residual. @a q holds the initial guess.
 openvdb::math::pcg::State solvePoisson(const PoissonMatrix& A, const PoissonVector& b,

@@ -210,14 +210,8 @@ void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt
         }
     });
 
-    // Pressure in Pascal over liquid and spray cells: p = q rho dx / dt.
-    FloatTree::Ptr p = tools::poisson::createTreeFromVector<float>(q, *index, 0.0f);
-    const float scale = float(scene.physics.density * dx / dt);
-    tree::LeafManager<FloatTree> pl(*p);
-    pl.foreach([scale](FloatTree::LeafNodeType& leaf, size_t) {
-        for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(*it * scale);
-    });
-    s.pressure->setTree(p);
+    // Pressure in Pascal over liquid and spray cells.
+    s.pressure->setTree(pressureInPascal(q, *index, scene.physics.density, dx, dt));
 }
 
 } // namespace spindrift::sph

@@ -4,6 +4,8 @@
 /// target density factor, and the settings resolved from the scene.
 #include "sph/Sph.h"
 
+#include "sph/Hash.h"
+
 #include <spindrift/Shapes.h>
 
 #include <openvdb/tools/Interpolation.h>
@@ -22,14 +24,6 @@ using namespace openvdb;
 
 namespace {
 
-uint64_t mix(uint64_t x)
-{
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    return x ^ (x >> 31);
-}
-double unit(uint64_t h) { return double(h >> 11) * (1.0 / 9007199254740992.0); }
 
 float sphRadius(const SimState& s, const Scene& scene)
 {

@@ -3,6 +3,8 @@
 /// @brief The one-way spray's frame pass, and spray seeded from the fast, thin liquid surface.
 #include "sph/OneWay.h"
 
+#include "sph/Hash.h"
+
 #include "core/Boundary.h"
 #include "core/Fields.h"
 #include "core/MacSampler.h"
@@ -21,14 +23,6 @@ using namespace openvdb;
 
 namespace {
 
-uint64_t mix(uint64_t x)
-{
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    return x ^ (x >> 31);
-}
-double unit(uint64_t h) { return double(h >> 11) * (1.0 / 9007199254740992.0); }
 
 double maxParticleSpeed(const ParticleSet& p)
 {

@@ -114,14 +114,9 @@ void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
     s.sph.pressure->setTransform(s.xform->copy());
     s.sph.pressure->setName("sph_pressure");
     if (index) {
-        // Report in Pascal, as the liquid's: p = q rho dx / dt.
-        FloatTree::Ptr p = tools::poisson::createTreeFromVector<float>(q, *index, 0.0f);
-        const float scale = float(scene.physics.density * s.voxelSize() / dt);
-        tree::LeafManager<FloatTree> pl(*p);
-        pl.foreach([scale](FloatTree::LeafNodeType& leaf, size_t) {
-            for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(*it * scale);
-        });
-        s.sph.pressure->setTree(p);
+        // In Pascal, as the liquid's.
+        s.sph.pressure->setTree(
+            pressureInPascal(q, *index, scene.physics.density, s.voxelSize(), dt));
     }
 }
 

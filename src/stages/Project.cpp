@@ -78,14 +78,8 @@ public:
 
         applyPressureGradient(s, *index, q);
 
-        // Report pressure in Pascal: p = q rho dx / dt.
-        FloatTree::Ptr p = tools::poisson::createTreeFromVector<float>(q, *index, 0.0f);
-        const float scale = float(mScene.physics.density * s.voxelSize() / ctx.dt);
-        tree::LeafManager<FloatTree> leaves(*p);
-        leaves.foreach([scale](FloatTree::LeafNodeType& leaf, size_t) {
-            for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(*it * scale);
-        });
-        s.pressure->setTree(p);
+        s.pressure->setTree(
+            pressureInPascal(q, *index, mScene.physics.density, s.voxelSize(), ctx.dt));
     }
 
 private:
