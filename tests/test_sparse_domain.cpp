@@ -100,3 +100,31 @@ TEST(SparseDomain, HugeEmptyDomainPeaksAtTheTightTanksMemory)
     const double tightMB = peak("tight", "0.6,0.6,0.3"), hugeMB = peak("huge", "40,30,10");
     EXPECT_LE(hugeMB, 1.2 * tightMB + 10.0) << "tight " << tightMB << " MB";
 }
+
+/// A pool over the whole floor of a 50 x 30 x 20-cell tank: the x+ and y+ sides fall inside
+/// VDB leaves (50 and 30 are not multiples of 8). The flood fill once signed the tiles above the
+/// band in the x+ wall's leaves from the liquid's ghost cells behind the wall: a slab of false
+/// liquid two cells thick rose up the wall to the top, 0.007 m^3 on a 0.032 m^3 pool, from the
+/// first reinitialisation. Still water must stay the pool, with and without markers.
+TEST(SparseDomain, PoolAgainstWallsInsideLeavesGrowsNoFalseLiquid)
+{
+    for (const char* pls : {"true", "false"}) {
+        const Scene scene = parseScene(std::string(R"({ "name": "pool", "domain": { "min": [0,0,0],
+            "max": [1.0, 0.6, 0.4], "voxel_size": 0.02, "boundary": {"y+": "open"} },
+            "time": { "fps": 24, "frames": 3 }, "physics": { "gravity": [0, -9.81, 0] },
+            "particle_level_set": { "enabled": )") + pls + R"( },
+            "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [1.0, 0.08, 0.4] } ],
+                        "volume_control": {"enabled": false} } })", "/");
+        Simulation sim(scene);
+        for (int f = 0; f < 3; ++f) sim.advanceFrame();
+        EXPECT_NEAR(liquidVolume(sim.state()), 0.032, 0.032 * 0.01) << "markers " << pls;
+        // No liquid anywhere above the pool's surface band.
+        size_t above = 0;
+        for (auto it = sim.state().surface->cbeginValueAll(); it; ++it) {
+            openvdb::CoordBBox box;
+            it.getBoundingBox(box);
+            if (*it < 0 && box.max().y() > 8 && sim.state().cellBox().hasOverlap(box)) ++above;
+        }
+        EXPECT_EQ(above, 0u) << "markers " << pls;
+    }
+}

@@ -4,6 +4,11 @@
 /// velocity, walls, colliders) and `spindrift verify` (analytic velocity fields).
 #pragma once
 
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <vector>
+
 #include "core/SparseClip.h"
 
 #include <openvdb/openvdb.h>
@@ -58,6 +63,43 @@ inline void outsideBeyond(openvdb::FloatTree& tree, const openvdb::CoordBBox& do
     }
 }
 
+/// Give every inactive voxel beyond @a domain, in the leaves that straddle its sides, the sign of
+/// the domain cell nearest to it (the ghost-cell rule: beyond a wall phi copies the last cell).
+/// The flood fill alone signs those voxels, and after them the tiles next in its scan, from the
+/// band's ghost values behind the wall: where liquid touches an upper wall whose cell count is
+/// not a multiple of the leaf size, the liquid behind the wall then called the tiles above the
+/// band inside, a slab of false liquid up the wall's full height (seen on a 50-cell pool).
+/// Returns whether it changed a sign (the tiles' flood fill must then run again).
+inline bool signGhostsFromDomain(openvdb::FloatTree& tree, const openvdb::CoordBBox& domain)
+{
+    using namespace openvdb;
+    using Leaf = FloatTree::LeafNodeType;
+    const float background = tree.background();
+    std::vector<Leaf*> straddling;
+    for (auto leaf = tree.beginLeaf(); leaf; ++leaf)
+        if (!domain.isInside(leaf->getNodeBoundingBox()) &&
+            domain.hasOverlap(leaf->getNodeBoundingBox()))
+            straddling.push_back(&*leaf);
+    std::atomic<bool> changed{false};
+    tbb::parallel_for(size_t(0), straddling.size(), [&](size_t n) {
+        Leaf& leaf = *straddling[n];
+        tree::ValueAccessor<const FloatTree> acc(tree);
+        for (auto it = leaf.beginValueOff(); it; ++it) {
+            const Coord c = it.getCoord();
+            if (domain.isInside(c)) continue;
+            const Coord in = Coord::minComponent(Coord::maxComponent(c, domain.min()), domain.max());
+            const float sign = leaf.getNodeBoundingBox().isInside(in) ? leaf.getValue(in)
+                                                                      : acc.getValue(in);
+            const float v = sign < 0 ? -background : background;
+            if (v != *it) {
+                it.setValue(v);
+                changed = true;
+            }
+        }
+    });
+    return changed;
+}
+
 /// Reinitialise phi to |grad phi| = 1 on its band (LevelSetTracker's PDE), trim the band back to
 /// its half width and flood the signs of the tiles inside (and, given the simulation @a domain,
 /// call the tiles beyond it outside; see outsideBeyond). Normalising comes first: a full
@@ -71,6 +113,9 @@ inline void reinitializeLevelSet(openvdb::FloatGrid& surface,
     tracker.normalize();
     tracker.prune();
     openvdb::tools::signedFloodFill(surface.tree());
+    // Tiles only (minLevel 1): a leaf pass would sign the ghosts from the band again.
+    if (domain && signGhostsFromDomain(surface.tree(), *domain))
+        openvdb::tools::signedFloodFill(surface.tree(), true, 1, 1);
     if (domain) outsideBeyond(surface.tree(), *domain);
 }
 
