@@ -65,11 +65,15 @@ void Simulation::buildStages()
     // SPH alone with no level-set liquid needs none of the grid stages.
     const bool grid = !(spray.coupling == SpraySpec::Coupling::SphOnly &&
                         mScene.liquid.initial.empty() && mScene.liquid.sources.empty());
+    const bool moving = std::any_of(mScene.colliders.begin(), mScene.colliders.end(),
+                                    [](const ShapeSpec& c) { return c.moves(); });
+    if (moving) mStages.push_back(makeMoveCollidersStage(mScene));
     if (grid) {
         if (mScene.pls.enabled) mStages.push_back(makeAdvectParticlesStage(mScene));
         mStages.push_back(makeAdvectStage(mScene));
         if (mScene.pls.enabled) mStages.push_back(makeCorrectLevelSetStage(mScene));
         if (!mScene.liquid.sources.empty()) mStages.push_back(makeLiquidSourcesStage(mScene));
+        if (!mScene.liquid.sinks.empty()) mStages.push_back(makeLiquidSinksStage(mScene));
         const auto& g = mScene.physics.gravity;
         if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
             mStages.push_back(makeForcesStage(mScene));
@@ -150,15 +154,17 @@ double Simulation::maxSprayVelocity() const
         [](double a, double b) { return std::isnan(a) || std::isnan(b) ? std::nan("") : std::max(a, b); });
 }
 
-/// CFL-limited step: the fastest face moves at most `cfl` cells. sqrt(|g| dx) bounds the speed
-/// gravity adds during the step, so a liquid at rest still gets a finite step.
+/// CFL-limited step: the fastest face (liquid, spray or moving collider) moves at most `cfl`
+/// cells. sqrt(|g| dx) bounds the speed gravity adds during the step, so a liquid at rest still
+/// gets a finite step.
 double Simulation::substepLength(double timeLeft) const
 {
     const double dx = mState.voxelSize();
     const auto& g = mScene.physics.gravity;
     const double gmag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-    const double speed =
-        std::max(maxVelocity(*mState.velocity), maxSprayVelocity()) + std::sqrt(gmag * dx);
+    double fastest = std::max(maxVelocity(*mState.velocity), maxSprayVelocity());
+    if (mState.colliderVelocity) fastest = std::max(fastest, maxVelocity(*mState.colliderVelocity));
+    const double speed = fastest + std::sqrt(gmag * dx);
     const double dt = speed > 0 ? mScene.time.cfl * dx / speed : timeLeft;
     // Avoid a sliver step at the end of the frame: split the remainder evenly.
     const double steps = std::ceil(timeLeft / dt - 1e-9);

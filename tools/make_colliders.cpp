@@ -7,13 +7,20 @@
 ///   glass.vdb (grid "glass") a drinking glass, an open cylinder with a thick base
 ///             (fig3_glass.json).
 /// Each is a closed profile in (r, y) revolved about the vertical axis x = cx, z = cz.
+/// For paddle_rock.json, the production-asset scene:
+///   flap.0001.vdb ... flap.0049.vdb (grid "flap") a hinged wave-maker flap, one level set per
+///             frame at 24 fps: 20 degrees * sin(2 pi t / 1.2 s) about a hinge on the floor;
+///   rock.obj  a lumpy closed rock mesh (an icosphere with a fixed bump pattern), written as a
+///             mesh for the solver's mesh reader.
 ///
-/// Usage: make_colliders OUT_DIR   (writes OUT_DIR/bowl.vdb and OUT_DIR/glass.vdb)
+/// Usage: make_colliders OUT_DIR
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/MeshToVolume.h>
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -71,6 +78,80 @@ bool write(const Mesh& m, const std::string& name, const std::string& path, doub
     return true;
 }
 
+/// A box of half extents @a h centred at @a c, rotated by @a angle about z through @a hinge.
+Mesh rotatedBox(const openvdb::Vec3d& c, const openvdb::Vec3d& h, double angle,
+                const openvdb::Vec3d& hinge)
+{
+    Mesh m;
+    for (int i = 0; i < 8; ++i) {
+        const openvdb::Vec3d p(c[0] + (i & 1 ? h[0] : -h[0]), c[1] + (i & 2 ? h[1] : -h[1]),
+                               c[2] + (i & 4 ? h[2] : -h[2]));
+        const openvdb::Vec3d r = p - hinge;
+        m.points.emplace_back(float(hinge[0] + r[0] * std::cos(angle) - r[1] * std::sin(angle)),
+                              float(hinge[1] + r[0] * std::sin(angle) + r[1] * std::cos(angle)),
+                              float(p[2]));
+    }
+    m.quads = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    return m;
+}
+
+/// An icosphere of radius @a r at @a c, subdivided @a levels times, its radius modulated by a
+/// fixed sum of sines so it reads as a rock.
+Mesh rock(const openvdb::Vec3d& c, double r, int levels)
+{
+    const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+    std::vector<openvdb::Vec3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                                     {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                                     {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+    std::vector<Vec3I> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                            {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                            {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                            {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+    for (auto& p : v) p.normalize();
+    for (int l = 0; l < levels; ++l) {
+        std::map<std::pair<unsigned, unsigned>, unsigned> mid;
+        auto middle = [&](unsigned a, unsigned b) {
+            const auto key = std::minmax(a, b);
+            auto it = mid.find(key);
+            if (it != mid.end()) return it->second;
+            openvdb::Vec3d p = v[a] + v[b];
+            p.normalize();
+            v.push_back(p);
+            return mid[key] = unsigned(v.size() - 1);
+        };
+        std::vector<Vec3I> next;
+        for (const Vec3I& tri : f) {
+            const unsigned a = middle(tri[0], tri[1]), b = middle(tri[1], tri[2]),
+                           d = middle(tri[2], tri[0]);
+            next.insert(next.end(), {{tri[0], a, d}, {tri[1], b, a}, {tri[2], d, b}, {a, b, d}});
+        }
+        f = next;
+    }
+    Mesh m;
+    for (const auto& p : v) {
+        const double bump = 1.0 + 0.12 * std::sin(3.1 * p[0] + 1.3) * std::sin(2.3 * p[1] + 0.4) +
+                            0.08 * std::sin(5.7 * p[2] + 2.1);
+        m.points.emplace_back(float(c[0] + r * bump * p[0]), float(c[1] + 0.7 * r * bump * p[1]),
+                              float(c[2] + r * bump * p[2]));
+    }
+    m.triangles = f;
+    return m;
+}
+
+bool writeObj(const Mesh& m, const std::string& path)
+{
+    std::ofstream out(path);
+    out << "# rock for scenes/paddle_rock.json, written by make_colliders\n";
+    for (const Vec3s& p : m.points) out << "v " << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
+    for (const Vec3I& t : m.triangles) out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+    if (!out) {
+        std::fprintf(stderr, "make_colliders: cannot write %s\n", path.c_str());
+        return false;
+    }
+    std::printf("%s: %zu vertices, %zu triangles\n", path.c_str(), m.points.size(), m.triangles.size());
+    return true;
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -101,7 +182,18 @@ int main(int argc, char** argv)
     const std::vector<std::pair<double, double>> glass = {
         {0.0, 0.0}, {0.11, 0.0}, {0.11, 0.24}, {0.075, 0.24}, {0.075, 0.04}, {0.0, 0.04}};
 
-    const bool ok = write(revolve(bowl, 0.4, 0.4, 64), "bowl", dir + "/bowl.vdb", voxel) &&
-                    write(revolve(glass, 0.3, 0.3, 64), "glass", dir + "/glass.vdb", voxel);
+    bool ok = write(revolve(bowl, 0.4, 0.4, 64), "bowl", dir + "/bowl.vdb", voxel) &&
+              write(revolve(glass, 0.3, 0.3, 64), "glass", dir + "/glass.vdb", voxel);
+
+    // The flap: 4 cm thick, 0.5 m tall, across the 0.6 m tank, hinged on the floor at x = 1.3.
+    for (int n = 1; ok && n <= 49; ++n) {
+        const double time = (n - 1) / 24.0;
+        const double angle = 20.0 * M_PI / 180.0 * std::sin(2 * M_PI * time / 1.2);
+        char name[64];
+        std::snprintf(name, sizeof name, "/flap.%04d.vdb", n);
+        ok = write(rotatedBox({1.3, 0.25, 0.3}, {0.02, 0.25, 0.36}, angle, {1.3, 0.0, 0.3}),
+                   "flap", dir + name, 0.02);
+    }
+    ok = ok && writeObj(rock({0.8, 0.08, 0.3}, 0.13, 3), dir + "/rock.obj");
     return ok ? 0 : 1;
 }

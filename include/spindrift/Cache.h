@@ -20,6 +20,13 @@ std::string checkpointPath(const std::string& dir);
 /// Write the scene's output channels of @a state as frame @a state.frame into @a dir.
 void writeFrame(const Scene& scene, const SimState& state, const std::string& dir);
 
+/// `DIR/<name>.<FFFF>.ply` or `.obj` (output.mesh): the surface as a mesh.
+std::string meshFramePath(const std::string& dir, const std::string& name, int frame,
+                          OutputSpec::Mesh format);
+/// Write the closed surface of @a state as a mesh (OpenVDB's volume-to-mesh, triangles and
+/// quads): binary PLY with per-vertex velocity `vx vy vz` (m/s), or OBJ (positions only).
+void writeSurfaceMesh(const Scene& scene, const SimState& state, const std::string& dir);
+
 /// `DIR/<name>_spray.<FFFF>.vdb`: the spray of `spindrift spray` (post-process) for one frame.
 std::string sprayFramePath(const std::string& dir, const std::string& name, int frame);
 /// Write @a state.spray (points grid `spray`) and the SPH density (`sph_density`) as frame

@@ -31,16 +31,39 @@ enum class BoundaryType { Wall, Open };
 /// Domain sides in the order x-, x+, y-, y+, z-, z+.
 enum Side { XMin = 0, XMax, YMin, YMax, ZMin, ZMax };
 
+/// Rigid keyframed motion of a collider: x(t) = R(t) (x0 - pivot) + pivot + T(t), with T and
+/// R linear (slerp) between keys and held beyond the ends. Keys: "motion.translate" [[t, x, y,
+/// z], ...], "motion.rotate" [[t, ax, ay, az, degrees], ...], "motion.pivot" [x, y, z].
+struct RigidMotion {
+    std::vector<std::array<double, 4>> translate;
+    std::vector<std::array<double, 5>> rotate;
+    Vec3 pivot{0, 0, 0};
+    bool empty() const { return translate.empty() && rotate.empty(); }
+};
+
 struct ShapeSpec {
-    enum class Type { Box, Sphere, Vdb };
+    enum class Type { Box, Sphere, Vdb, Mesh };
     Type type = Type::Box;
     Vec3 min{0, 0, 0}, max{0, 0, 0}; ///< box corners (m)
     Vec3 center{0, 0, 0};            ///< sphere centre (m)
     double radius = 0;                ///< sphere radius (m)
-    std::string file;                 ///< vdb: absolute path after resolution
+    std::string file;                 ///< vdb, mesh: absolute path after resolution; a vdb
+                                      ///< sequence holds $F, $F<n> or a run of '#'
     std::string grid = "surface";     ///< vdb: grid name in the file
     Vec3 velocity{0, 0, 0};          ///< initial liquid velocity / collider velocity (m/s)
+    bool velocityGiven = false;       ///< the scene set "velocity"
+    /// Mesh that is not closed: "shell" (a collider of `thickness` around the surface, from the
+    /// unsigned distance) or "refuse" (an error).
+    enum class OpenMesh { Shell, Refuse };
+    OpenMesh openMesh = OpenMesh::Shell;
+    double thickness = 0;             ///< open-mesh shell thickness (m); 0: two voxels
+    RigidMotion motion;               ///< colliders: keyframed rigid motion
+    int startFrame = 1;               ///< vdb sequence: the file number at t = 0
     std::string jsonPath;             ///< e.g. "liquid.initial[2]", for error messages
+    bool isSequence() const;          ///< a vdb file pattern with a frame number
+    /// The file of a sequence for file number @a number (the file itself if not a sequence).
+    std::string sequenceFile(int number) const;
+    bool moves() const { return !motion.empty() || isSequence() || velocityGiven; }
 };
 
 struct DomainSpec {
@@ -106,6 +129,7 @@ struct LiquidSourceSpec {
 struct LiquidSpec {
     std::vector<ShapeSpec> initial;
     std::vector<LiquidSourceSpec> sources;
+    std::vector<LiquidSourceSpec> sinks; ///< liquid inside them is removed while active
     VolumeControlSpec volumeControl;
 };
 
@@ -196,6 +220,10 @@ struct OutputSpec {
     std::vector<std::string> channels{"surface", "vel"};
     enum class Compression { Blosc, Zip, None };
     Compression compression = Compression::Blosc;
+    bool half = false;    ///< float grids other than `surface` saved as 16-bit halves
+    enum class Mesh { None, Ply, Obj };
+    Mesh mesh = Mesh::None; ///< a per-frame mesh of the surface beside each VDB
+    bool preview = false; ///< a PNG preview per frame (DIR/preview/)
 };
 
 struct Scene {
@@ -227,6 +255,7 @@ const std::vector<std::string>& knownChannels();
 
 const char* toString(BoundaryType);
 const char* toString(ShapeSpec::Type);
+const char* toString(OutputSpec::Mesh);
 const char* toString(SpraySpec::Coupling);
 
 } // namespace spindrift

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file Shapes.h
-/// @brief Scene shapes (box, sphere, VDB asset) as narrow-band level sets in the sim transform.
+/// @brief Scene shapes (box, sphere, VDB asset, mesh) as narrow-band level sets in the sim transform.
 #pragma once
 
 #include <spindrift/Scene.h>
@@ -27,9 +27,6 @@ openvdb::FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes,
 openvdb::FloatGrid::Ptr levelSetFromSdf(const std::function<double(const openvdb::Vec3d&)>& sdf,
                                         const openvdb::BBoxd& bounds,
                                         const openvdb::math::Transform& xform, float halfWidth);
-
-/// Refuse scene features not implemented yet (moving colliders) with an InputError.
-void rejectUnsupportedShapes(const Scene& scene);
 
 /// Exact signed distance to an axis-aligned box (negative inside).
 double boxSignedDistance(const openvdb::Vec3d& p, const openvdb::BBoxd& box);

@@ -39,6 +39,9 @@ struct SimState {
     openvdb::Vec3fGrid::Ptr velocity;     ///< MAC face velocity (m/s), GRID_STAGGERED
     openvdb::FloatGrid::Ptr pressure;     ///< pressure (Pa) on liquid cells from the last solve
     openvdb::FloatGrid::Ptr collider;     ///< collider level set (phi < 0 solid); null: none
+    /// Moving colliders: the solid's velocity on the MAC faces of their band (staggered as
+    /// `velocity`); null when every collider is static.
+    openvdb::Vec3fGrid::Ptr colliderVelocity;
     ParticleSet particles;                ///< markers, spray and bubbles (empty: no PLS)
     /// One-way coupling: the SPH spray, apart from `particles` (whose removed markers stay
     /// ballistic, so the liquid is exactly the uncoupled one); empty in other modes.

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file main.cpp
-/// @brief The `spindrift` command line: run, check, spray, bench, verify.
+/// @brief The `spindrift` command line: run, check, spray, render, bench, verify.
 ///
 /// Exit codes: 0 success, 2 bad input (scene, files, flags), 1 a failure during the run,
 /// 130 interrupted (the frame in progress is discarded; finished frames stay intact).
@@ -8,6 +8,7 @@
 
 #include <spindrift/Bench.h>
 #include <spindrift/Estimate.h>
+#include <spindrift/Render.h>
 #include <spindrift/Run.h>
 #include <spindrift/SprayPost.h>
 #include <spindrift/Verify.h>
@@ -124,6 +125,25 @@ int main(int argc, char** argv)
     spray->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
 
+    RenderOptions renderOptions;
+    std::string cameraText, frameRange;
+    CLI::App* render = app.add_subcommand(
+        "render", "Ray trace a cache's frames to PNGs (surface and points) and a contact sheet");
+    render->add_option("cache", renderOptions.cacheDir, "Cache folder with <name>.####.vdb")
+        ->required();
+    render->add_option("--out", renderOptions.outDir,
+                       "Folder for the PNGs (default: CACHE/render)");
+    render->add_option("--camera", cameraText,
+                       "ex,ey,ez,tx,ty,tz[,fov]: eye, target (m) and horizontal field of view "
+                       "(degrees, default 40); default: framed on the run's liquid");
+    render->add_option("--frames", frameRange, "A-B: the frames to render (default: all)");
+    render->add_option("--width", renderOptions.width, "Image width in pixels (960)")
+        ->check(CLI::Range(16, 16384));
+    render->add_option("--height", renderOptions.height, "Image height in pixels (540)")
+        ->check(CLI::Range(16, 16384));
+    render->add_option("--threads", threads, "Worker threads (default: all cores)")
+        ->check(CLI::PositiveNumber);
+
     CLI::App* check = app.add_subcommand("check", "Validate a scene, print it resolved, estimate cost");
     check->add_option("scene", scenePath, "Scene file")->required();
 
@@ -189,6 +209,33 @@ int main(int argc, char** argv)
         } catch (const InputError& e) {
             std::fprintf(stderr, "spindrift: %s\n", e.what());
             return kBadInput;
+        }
+    }
+
+    if (*render) {  // needs no scene: everything comes from the cache
+        std::signal(SIGINT, onSignal);
+        std::signal(SIGTERM, onSignal);
+        try {
+            if (!cameraText.empty()) renderOptions.camera = parseCamera(cameraText);
+            if (!frameRange.empty())
+                parseFrameRange(frameRange, renderOptions.first, renderOptions.last);
+            renderOptions.interrupt = &gInterrupt;
+            renderOptions.onFrame = [](int i, int n, const std::string& png) {
+                std::fprintf(stderr, "render frame %d/%d -> %s\n", i, n, png.c_str());
+            };
+            const RenderResult r = runRender(renderOptions);
+            std::printf("render: %s (%d frames of %s.####.png), contact sheet: %s\n",
+                        r.outDir.c_str(), r.frames, r.name.c_str(), r.contactSheet.c_str());
+            return kOk;
+        } catch (const Interrupted&) {
+            std::fprintf(stderr, "spindrift: interrupted; finished frames are intact\n");
+            return kInterrupted;
+        } catch (const InputError& e) {
+            std::fprintf(stderr, "spindrift: %s\n", e.what());
+            return kBadInput;
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "spindrift: render failed: %s\n", e.what());
+            return kFailure;
         }
     }
 

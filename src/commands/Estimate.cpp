@@ -4,6 +4,7 @@
 #include <spindrift/Assets.h>
 #include <spindrift/Shapes.h>
 
+#include "core/Colliders.h"
 #include "sph/Sph.h"
 
 #include <unistd.h>
@@ -43,7 +44,7 @@ VolumeArea clippedBox(const ShapeSpec& s, const DomainSpec& d)
 
 CellEstimate estimateScene(const Scene& scene)
 {
-    rejectUnsupportedShapes(scene);
+    checkColliderInput(scene);
     // The SPH target mask is read now, so `check` and `run` refuse a missing file or grid before
     // any frame is simulated.
     if (scene.spray.enabled()) sph::TargetDensity mask(scene.spray.targetDensity);
@@ -61,9 +62,16 @@ CellEstimate estimateScene(const Scene& scene)
         case ShapeSpec::Type::Sphere:
             va = {4.0 / 3.0 * kPi * std::pow(s.radius, 3), 4 * kPi * s.radius * s.radius};
             break;
+        case ShapeSpec::Type::Mesh: {
+            const AssetInfo info = inspectMesh(s, &va.area);
+            if (!info.worldBounds.empty()) va.volume = info.worldBounds.volume();
+            break;
+        }
         case ShapeSpec::Type::Vdb: {
             // The asset's band voxels give its area; its bounds bound its volume from above.
-            const AssetInfo info = inspectAsset(s);
+            ShapeSpec first = s;
+            first.file = s.sequenceFile(s.startFrame);
+            const AssetInfo info = inspectAsset(first);
             const double adx = info.voxelSize;
             va.area = double(info.activeVoxels) * adx * adx * adx / (2 * kBandHalfWidth * adx);
             if (!info.worldBounds.empty()) va.volume = info.worldBounds.volume();

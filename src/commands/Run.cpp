@@ -2,14 +2,55 @@
 #include <spindrift/Run.h>
 
 #include <spindrift/Cache.h>
+#include <spindrift/Render.h>
 #include <spindrift/Report.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 namespace spindrift {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+/// The preview camera: one for the whole run, so the previews read as motion; it looks 25
+/// degrees down, turned 30 degrees toward +x, at the domain's centre, from where the domain's
+/// bounding sphere fills the view.
+RenderCamera previewCamera(const DomainSpec& d)
+{
+    RenderCamera cam;
+    cam.given = true;
+    cam.fovDegrees = 40;
+    double centre[3], radius = 0;
+    for (int a = 0; a < 3; ++a) {
+        centre[a] = 0.5 * (d.min[a] + d.max[a]);
+        radius += 0.25 * (d.max[a] - d.min[a]) * (d.max[a] - d.min[a]);
+    }
+    radius = std::sqrt(radius);
+    const double pitch = 25 * M_PI / 180, yaw = 30 * M_PI / 180;
+    // The vertical field of view (16:9) is the tighter one.
+    const double halfFov = std::atan(std::tan(0.5 * cam.fovDegrees * M_PI / 180) * 9.0 / 16.0);
+    const double dist = radius / std::sin(halfFov);
+    const double dir[3] = {std::sin(yaw) * std::cos(pitch), std::sin(pitch),
+                           std::cos(yaw) * std::cos(pitch)};
+    for (int a = 0; a < 3; ++a) {
+        cam.target[a] = centre[a];
+        cam.eye[a] = centre[a] + dist * dir[a];
+    }
+    return cam;
+}
+
+std::string previewPath(const Scene& scene, int frame)
+{
+    char name[64];
+    std::snprintf(name, sizeof name, ".%04d.png", frame);
+    return (fs::path(scene.output.dir) / "preview" / (scene.name + name)).string();
+}
+
+} // namespace
 
 RunResult runScene(const Scene& sceneIn, const RunOptions& options)
 {
@@ -48,6 +89,9 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
         // The frame is complete: publish it, then the checkpoint that lets a resume skip it.
         writeFrame(scene, sim->state(), scene.output.dir);
         writeCheckpoint(scene, sim->state(), scene.output.dir);
+        if (scene.output.preview && scene.wantsChannel("surface"))
+            renderFramePreview(framePath(scene.output.dir, scene.name, frame),
+                               previewPath(scene, frame), previewCamera(scene.domain), 480, 270);
         report.addFrame(stats);
         report.write();
         result.lastFrame = frame;

@@ -35,6 +35,7 @@ public:
     {
         for (int i = 0; i < 6; ++i) mWall[i] = scene.domain.boundary[i] == BoundaryType::Wall;
         if (s.collider) mSolid = std::make_unique<Acc>(s.collider->tree());
+        if (s.colliderVelocity) mSolidVel = std::make_unique<VelAcc>(s.colliderVelocity->tree());
     }
 
     float phi(const openvdb::Coord& ijk) { return mPhi.getValue(ijk); }
@@ -84,11 +85,24 @@ public:
         return slopeLo < -0.5f && slopeHi > 0.5f;
     }
 
+    /// Velocity (along @a axis) of the solid at the face on the negative @a axis side of cell
+    /// @a ijk: zero at walls and static colliders, the collider's motion at moving ones.
+    float solidVelocity(const openvdb::Coord& ijk, int axis)
+    {
+        if (!mSolidVel) return 0.0f;
+        openvdb::Coord lo = ijk;
+        lo[axis] -= 1;
+        if (isWall(ijk) || isWall(lo)) return 0.0f;
+        return mSolidVel->getValue(ijk)[axis];
+    }
+
 private:
     using Acc = openvdb::tree::ValueAccessor<const openvdb::FloatTree>;
+    using VelAcc = openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>;
     const SimState& mState;
     Acc mPhi;
     std::unique_ptr<Acc> mSolid;
+    std::unique_ptr<VelAcc> mSolidVel;
     bool mWall[6];
     float mDx;
     float mLiquidBelow;  ///< phi below which a cell is liquid (-kMinTheta dx)

@@ -27,14 +27,6 @@ double boxSignedDistance(const Vec3d& p, const BBoxd& box)
     return outside.length() + std::min(std::max(q[0], std::max(q[1], q[2])), 0.0);
 }
 
-void rejectUnsupportedShapes(const Scene& scene)
-{
-    for (const ShapeSpec& c : scene.colliders)
-        if (c.velocity[0] != 0 || c.velocity[1] != 0 || c.velocity[2] != 0)
-            throw InputError(c.jsonPath + ".velocity: moving colliders are not supported yet; "
-                                          "colliders are static (omit velocity)");
-}
-
 namespace {
 
 using LeafT = FloatTree::LeafNodeType;
@@ -116,7 +108,13 @@ FloatGrid::Ptr shapeToLevelSet(const ShapeSpec& shape, const math::Transform& xf
         return rasterizeSdf([&](const Vec3d& p) { return (p - c).length() - r; },
                             BBoxd(c - Vec3d(r), c + Vec3d(r)), xform, halfWidth);
     }
-    case ShapeSpec::Type::Vdb: return loadLevelSetAsset(shape, xform, halfWidth);
+    case ShapeSpec::Type::Vdb: {
+        if (!shape.isSequence()) return loadLevelSetAsset(shape, xform, halfWidth);
+        ShapeSpec first = shape; // a sequence's shape at t = 0
+        first.file = shape.sequenceFile(shape.startFrame);
+        return loadLevelSetAsset(first, xform, halfWidth);
+    }
+    case ShapeSpec::Type::Mesh: return loadMeshLevelSet(shape, xform, halfWidth);
     }
     return nullptr;
 }

@@ -3,6 +3,7 @@
 
 #include <spindrift/Shapes.h>
 
+#include "core/Colliders.h"
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
 #include "levelset/ParticleLevelSet.h"
@@ -27,7 +28,7 @@ math::Transform::Ptr makeSimTransform(const DomainSpec& domain)
 SimState makeInitialState(const Scene& scene)
 {
     openvdb::initialize();  // registers the grid and attribute types the cache writes
-    rejectUnsupportedShapes(scene);
+    checkColliderInput(scene);
     SimState s;
     const DomainSpec& d = scene.domain;
     s.xform = makeSimTransform(d);
@@ -58,10 +59,7 @@ SimState makeInitialState(const Scene& scene)
     s.surface = unionOfShapes(liquid, *s.xform, kLevelSetHalfWidth, &clip);
     outsideBeyond(s.surface->tree(), s.cellBox());
     s.surface->setName("surface");
-    if (!scene.colliders.empty()) {
-        s.collider = unionOfShapes(scene.colliders, *s.xform, kLevelSetHalfWidth);
-        s.collider->setName("collider");
-    }
+    placeColliders(scene, s, 0.0);
 
     s.velocity = makeVelocityGrid(*s.xform);
     fitVelocityTopology(s, extrapolationCells(scene));

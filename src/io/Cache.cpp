@@ -177,9 +177,14 @@ void writeFrame(const Scene& scene, const SimState& state, const std::string& di
             grids.push_back(g);
         }
     }
-    for (auto& g : grids) g->setCreator(std::string("spindrift ") + version());
+    for (auto& g : grids) {
+        g->setCreator(std::string("spindrift ") + version());
+        // Renderers need the surface exact; velocities and densities survive 16 bits.
+        g->setSaveFloatAsHalf(scene.output.half && g->getName() != "surface");
+    }
     writeAtomically(framePath(dir, scene.name, state.frame), grids, fileMetadata(scene, state),
                     compressionFlags(scene.output.compression));
+    if (scene.output.mesh != OutputSpec::Mesh::None) writeSurfaceMesh(scene, state, dir);
 }
 
 void writeCheckpoint(const Scene& scene, const SimState& state, const std::string& dir)
@@ -195,6 +200,7 @@ void writeCheckpoint(const Scene& scene, const SimState& state, const std::strin
     add(state.velocity->deepCopy(), "vel_mac");
     if (state.pressure) add(state.pressure->deepCopy(), "pressure");
     if (state.collider) add(state.collider->deepCopy(), "collider");
+    if (state.colliderVelocity) add(state.colliderVelocity->deepCopy(), "collider_velocity");
     grids.push_back(toPointsGrid(state.particles, *state.xform, "particles",
                                  [](ParticleKind) { return true; }, true));
     if (!state.spray.empty())
@@ -241,6 +247,8 @@ SimState readCheckpoint(const Scene& scene, const std::string& dir)
     s.velocity = gridPtrCast<Vec3fGrid>(file.readGrid("vel_mac"));
     if (file.hasGrid("pressure")) s.pressure = gridPtrCast<FloatGrid>(file.readGrid("pressure"));
     if (file.hasGrid("collider")) s.collider = gridPtrCast<FloatGrid>(file.readGrid("collider"));
+    if (file.hasGrid("collider_velocity"))
+        s.colliderVelocity = gridPtrCast<Vec3fGrid>(file.readGrid("collider_velocity"));
     s.xform = s.surface->transform().copy();
     s.lastReseedFrame = meta->metaValue<int32_t>("last_reseed_frame");
     s.volumeTarget = meta->metaValue<double>("volume_target");

@@ -33,8 +33,13 @@ points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transf
     }
     const points::PointAttributeVector<Vec3R> positions(pos);
     auto index = tools::createPointIndexGrid<tools::PointIndexGrid>(positions, xform);
-    auto grid = points::createPointDataGrid<points::NullCodec, points::PointDataGrid>(
-        *index, positions, xform);
+    // Checkpoints keep positions exact; caches store them as 16-bit fixed point within the
+    // voxel (a step of dx / 65536, well under a micrometre at film resolutions).
+    auto grid = withKind
+                    ? points::createPointDataGrid<points::NullCodec, points::PointDataGrid>(
+                          *index, positions, xform)
+                    : points::createPointDataGrid<points::FixedPointCodec<false>,
+                                                  points::PointDataGrid>(*index, positions, xform);
     grid->setName(name);
     auto& tree = grid->tree();
     points::appendAttribute<Vec3f>(tree, "v");

@@ -14,7 +14,7 @@ namespace spindrift {
 
 /// A points grid of the particles accepted by @a filter, with P, v, pscale (radius) and id
 /// (int64); @a withAge adds `age` (float, s); @a withKind adds `kind` (int32) and `age` for
-/// checkpoints.
+/// checkpoints, whose positions are stored exactly (caches: 16-bit fixed point in the voxel).
 openvdb::points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& particles,
                                                  const openvdb::math::Transform& xform,
                                                  const std::string& name,

@@ -21,6 +21,7 @@ const ShapeKeys kShapeKeys[] = {
     {ShapeSpec::Type::Box, {"min", "max"}, {}},
     {ShapeSpec::Type::Sphere, {"center", "radius"}, {}},
     {ShapeSpec::Type::Vdb, {"file"}, {"grid"}},
+    {ShapeSpec::Type::Mesh, {"file"}, {"open", "thickness"}},
 };
 
 } // namespace
@@ -61,7 +62,15 @@ ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& bas
         s.file = resolvePath(baseDir, getString(path, j, "file", s.file));
         s.grid = getString(path, j, "grid", s.grid);
         break;
+    case ShapeSpec::Type::Mesh:
+        s.file = resolvePath(baseDir, getString(path, j, "file", s.file));
+        s.openMesh = getEnum(path, j, "open", s.openMesh, kOpenMeshNames);
+        s.thickness = getNumber(path, j, "thickness", s.thickness, kNonNegative);
+        if (s.isSequence()) fail(child(path, "file"), "mesh sequences are not supported (give a "
+                                                      "single file; VDB sequences are)");
+        break;
     }
+    s.velocityGiven = find(j, "velocity") != nullptr;
     s.velocity = getVec3(path, j, "velocity", s.velocity);
     return s;
 }
@@ -77,6 +86,43 @@ VolumeControlSpec parseVolumeControl(const Json& liquid)
     v.enabled = getBool(path, j, "enabled", v.enabled);
     v.timeConstant = getNumber(path, j, "time_constant", v.timeConstant, kPositive);
     return v;
+}
+
+/// Sources and sinks: shapes active while start <= t < end (sinks take no velocity).
+std::vector<LiquidSourceSpec> parseTimedShapes(const std::string& path, const Json* list,
+                                               const fs::path& baseDir, bool withVelocity)
+{
+    std::vector<LiquidSourceSpec> out;
+    if (!list) return out;
+    if (!list->is_array()) failValue(path, "expected an array", *list);
+    for (std::size_t i = 0; i < list->size(); ++i) {
+        const std::string p = element(path, i);
+        const Json& j = (*list)[i];
+        LiquidSourceSpec src;
+        src.shape = parseShape(p, j, baseDir, {"start", "end"});
+        if (!withVelocity && src.shape.velocityGiven)
+            fail(child(p, "velocity"), "a sink takes no velocity");
+        src.start = getNumber(p, j, "start", 0.0, kNonNegative);
+        src.end = getNumber(p, j, "end", src.end, kNonNegative);
+        if (!(src.end > src.start))
+            failValue(child(p, "end"), "must be > start (" + formatNumber(src.start) + ")",
+                      *find(j, "end"));
+        out.push_back(src);
+    }
+    return out;
+}
+
+Json timedShapesToJson(const std::vector<LiquidSourceSpec>& list, bool withVelocity)
+{
+    Json out = Json::array();
+    for (const auto& src : list) {
+        Json j = shapeToJson(src.shape);
+        if (!withVelocity) j.erase("velocity");
+        j["start"] = src.start;
+        if (!std::isinf(src.end)) j["end"] = src.end;
+        out.push_back(j);
+    }
+    return out;
 }
 
 } // namespace
@@ -97,6 +143,11 @@ Json shapeToJson(const ShapeSpec& s)
     case ShapeSpec::Type::Vdb:
         j["file"] = s.file;
         j["grid"] = s.grid;
+        break;
+    case ShapeSpec::Type::Mesh:
+        j["file"] = s.file;
+        j["open"] = nameOf(s.openMesh, kOpenMeshNames);
+        j["thickness"] = s.thickness;
         break;
     }
     j["velocity"] = s.velocity;
@@ -125,40 +176,21 @@ Json shapesToJson(const std::vector<ShapeSpec>& shapes)
 
 LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir)
 {
-    const Json& liquid = getObject("", root, "liquid", {"initial", "sources", "volume_control"});
+    const Json& liquid =
+        getObject("", root, "liquid", {"initial", "sources", "sinks", "volume_control"});
     LiquidSpec l;
     l.initial = parseShapes("liquid.initial", find(liquid, "initial"), baseDir);
-    if (const Json* list = find(liquid, "sources")) {
-        const std::string path = "liquid.sources";
-        if (!list->is_array()) failValue(path, "expected an array", *list);
-        for (std::size_t i = 0; i < list->size(); ++i) {
-            const std::string p = element(path, i);
-            const Json& j = (*list)[i];
-            LiquidSourceSpec src;
-            src.shape = parseShape(p, j, baseDir, {"start", "end"});
-            src.start = getNumber(p, j, "start", 0.0, kNonNegative);
-            src.end = getNumber(p, j, "end", src.end, kNonNegative);
-            if (!(src.end > src.start))
-                failValue(child(p, "end"), "must be > start (" + formatNumber(src.start) + ")",
-                          *find(j, "end"));
-            l.sources.push_back(src);
-        }
-    }
+    l.sources = parseTimedShapes("liquid.sources", find(liquid, "sources"), baseDir, true);
+    l.sinks = parseTimedShapes("liquid.sinks", find(liquid, "sinks"), baseDir, false);
     l.volumeControl = parseVolumeControl(liquid);
     return l;
 }
 
 Json liquidToJson(const LiquidSpec& l)
 {
-    Json sources = Json::array();
-    for (const auto& src : l.sources) {
-        Json j = shapeToJson(src.shape);
-        j["start"] = src.start;
-        if (!std::isinf(src.end)) j["end"] = src.end;
-        sources.push_back(j);
-    }
     return {{"initial", shapesToJson(l.initial)},
-            {"sources", sources},
+            {"sources", timedShapesToJson(l.sources, true)},
+            {"sinks", timedShapesToJson(l.sinks, false)},
             {"volume_control", {{"enabled", l.volumeControl.enabled},
                                 {"time_constant", l.volumeControl.timeConstant}}}};
 }

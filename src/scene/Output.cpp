@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file Output.cpp
-/// @brief Scene section `output`: cache folder, channels, compression.
+/// @brief Scene section `output`: cache folder, channels, compression, half floats,
+/// per-frame meshes and previews.
 #include "scene/SceneJson.h"
 
 #include <algorithm>
@@ -37,7 +38,7 @@ std::vector<std::string> parseChannels(const std::string& path, const Json* list
 OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs::path& baseDir)
 {
     const std::string path = "output";
-    const Json& j = getObject("", root, path, {"dir", "channels", "compression"});
+    const Json& j = getObject("", root, path, {"dir", "channels", "compression", "half", "mesh", "preview"});
     OutputSpec o;
     // A dir given in the scene is relative to the scene's folder; the default is relative to
     // the working directory, so `spindrift run scenes/x.json` writes ./out/x.
@@ -45,6 +46,14 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
                            : resolvePath(fs::current_path(), "out/" + sceneName);
     o.channels = parseChannels(child(path, "channels"), find(j, "channels"), o.channels);
     o.compression = getEnum(path, j, "compression", o.compression, kCompressionNames);
+    o.half = getBool(path, j, "half", o.half);
+    o.mesh = getEnum(path, j, "mesh", o.mesh, kMeshNames);
+    o.preview = getBool(path, j, "preview", o.preview);
+    const bool surface =
+        std::find(o.channels.begin(), o.channels.end(), "surface") != o.channels.end();
+    if ((o.preview || o.mesh != OutputSpec::Mesh::None) && !surface)
+        fail(child(path, o.preview ? "preview" : "mesh"), "needs the \"surface\" channel in "
+                                                          "output.channels");
     return o;
 }
 
@@ -52,7 +61,10 @@ Json outputToJson(const OutputSpec& o)
 {
     return {{"dir", o.dir},
             {"channels", o.channels},
-            {"compression", nameOf(o.compression, kCompressionNames)}};
+            {"compression", nameOf(o.compression, kCompressionNames)},
+            {"half", o.half},
+            {"mesh", nameOf(o.mesh, kMeshNames)},
+            {"preview", o.preview}};
 }
 
 } // namespace spindrift::scenejson

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file Scene.cpp
 /// @brief Scene-file parsing, validation and serialisation (see Scene.h): the top level; each
-/// section has its own file (Domain, Liquid, Spray, Output) over the toolkit in SceneJson.h.
+/// section has its own file (Domain, Liquid, Colliders, Spray, Output) over the toolkit in SceneJson.h.
 #include "scene/SceneJson.h"
 
 #include <algorithm>
@@ -47,7 +47,7 @@ Scene parseTree(const Json& root, const std::string& baseDir)
     scene.solver = parseSolver(root);
     scene.pls = parsePls(root);
     scene.liquid = parseLiquid(root, base);
-    scene.colliders = parseShapes("colliders", find(root, "colliders"), base);
+    scene.colliders = parseColliders(find(root, "colliders"), base);
     scene.spray = parseSpray(root, base);
     // Coupled spray is born from removed negative markers: each stands for the liquid a band
     // cell's markers share, so the SPH target follows the marker density (3/4 of the markers
@@ -82,6 +82,7 @@ const std::vector<std::string>& knownChannels()
 
 const char* toString(BoundaryType t) { return nameOf(t, kBoundaryNames); }
 const char* toString(ShapeSpec::Type t) { return nameOf(t, kShapeTypeNames); }
+const char* toString(OutputSpec::Mesh m) { return nameOf(m, kMeshNames); }
 const char* toString(SpraySpec::Coupling c) { return nameOf(c, kCouplingNames); }
 
 Scene parseScene(const std::string& jsonText, const std::string& baseDir)
@@ -113,7 +114,7 @@ std::string sceneToJson(const Scene& scene)
     j["solver"] = solverToJson(scene.solver);
     j["particle_level_set"] = plsToJson(scene.pls);
     j["liquid"] = liquidToJson(scene.liquid);
-    j["colliders"] = shapesToJson(scene.colliders);
+    j["colliders"] = collidersToJson(scene.colliders);
     j["spray"] = sprayToJson(scene.spray);
     j["output"] = outputToJson(scene.output);
     return j.dump(2);

@@ -87,7 +87,12 @@ inline constexpr Named<BoundaryType> kBoundaryNames[] = {
     {"wall", BoundaryType::Wall}, {"open", BoundaryType::Open}};
 inline constexpr Named<ShapeSpec::Type> kShapeTypeNames[] = {{"box", ShapeSpec::Type::Box},
                                                       {"sphere", ShapeSpec::Type::Sphere},
-                                                      {"vdb", ShapeSpec::Type::Vdb}};
+                                                      {"vdb", ShapeSpec::Type::Vdb},
+                                                      {"mesh", ShapeSpec::Type::Mesh}};
+inline constexpr Named<ShapeSpec::OpenMesh> kOpenMeshNames[] = {
+    {"shell", ShapeSpec::OpenMesh::Shell}, {"refuse", ShapeSpec::OpenMesh::Refuse}};
+inline constexpr Named<OutputSpec::Mesh> kMeshNames[] = {
+    {"none", OutputSpec::Mesh::None}, {"ply", OutputSpec::Mesh::Ply}, {"obj", OutputSpec::Mesh::Obj}};
 inline constexpr Named<SolverSpec::Advection> kAdvectionNames[] = {
     {"maccormack", SolverSpec::Advection::MacCormack},
     {"semi_lagrangian", SolverSpec::Advection::SemiLagrangian}};
@@ -184,6 +189,10 @@ std::vector<ShapeSpec> parseShapes(const std::string& path, const Json* list,
 ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& baseDir,
                      const std::vector<std::string>& extraKeys = {});
 Json shapeToJson(const ShapeSpec& s);
+/// Scene section `colliders`: shapes with optional "motion" and, for VDB sequences,
+/// "start_frame".
+std::vector<ShapeSpec> parseColliders(const Json* list, const fs::path& baseDir);
+Json collidersToJson(const std::vector<ShapeSpec>& colliders);
 SpraySpec parseSpray(const Json& root, const fs::path& baseDir);
 OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs::path& baseDir);
 

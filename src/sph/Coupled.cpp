@@ -100,7 +100,7 @@ void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt
         FaceTerm face(const Coord& c, const Coord& nb, const Coord& fv, int a)
         {
             FluidBoundary& fb = cells.fb;
-            if (fb.isSolidFace(fv, a)) return {};
+            if (fb.isSolidFace(fv, a)) return {FaceTerm::Neumann, 0.0, fb.solidVelocity(fv, a)};
             const bool liqC = fb.isLiquid(c), liqN = fb.isLiquid(nb);
             const double u = (liqC || liqN) ? grid.getValue(fv)[a] : ubar.getValue(fv)[a];
             const bool sprayN = !liqN && idx.isValueOn(nb);
@@ -174,7 +174,7 @@ void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt
                 lo[a] -= 1;
                 if (!cells.fb.isLiquid(lo) && !cells.fb.isLiquid(hi)) continue;
                 if (cells.fb.isSolidFace(hi, a)) {
-                    u[a] = 0.0f;
+                    u[a] = cells.fb.solidVelocity(hi, a);
                     continue;
                 }
                 double qLo = 0, qHi = 0;
@@ -197,7 +197,7 @@ void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt
                 Coord lo = hi;
                 lo[a] -= 1;
                 if (cells.fb.isSolidFace(hi, a)) {
-                    u[a] = 0.0f;
+                    u[a] = cells.fb.solidVelocity(hi, a);
                 } else if (cells.fb.isLiquid(lo) || cells.fb.isLiquid(hi)) {
                     u[a] = grid.getValue(hi)[a];
                 } else {

@@ -51,7 +51,8 @@ void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
             tree::ValueAccessor<const Int32Tree> idx;
             FaceTerm face(const Coord& c, const Coord& nb, const Coord& fv, int a)
             {
-                if (cells.fb.isSolidFace(fv, a)) return {};
+                if (cells.fb.isSolidFace(fv, a))
+                    return {FaceTerm::Neumann, 0.0, cells.fb.solidVelocity(fv, a)};
                 if (cells.fb.isLiquid(nb)) return {FaceTerm::Neumann, 0.0, grid.getValue(fv)[a]};
                 const double u = ubar.getValue(fv)[a];
                 const double bc = cells.beta(c);
@@ -90,7 +91,7 @@ void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
                 Coord lo = hi;
                 lo[a] -= 1;
                 if (cells.fb.isSolidFace(hi, a)) {
-                    u[a] = 0.0f;
+                    u[a] = cells.fb.solidVelocity(hi, a);
                     continue;
                 }
                 if (cells.fb.isLiquid(lo) || cells.fb.isLiquid(hi)) {

@@ -7,7 +7,8 @@
 /// face neighbours of the same component), until the band of `extrapolationCells(scene)` cells is
 /// filled. This is the
 /// layer-by-layer form of PhysBAM's extrapolation (reference method.md section 5.5); it never
-/// crosses solid faces, which stay at the solid velocity (zero for walls and static colliders).
+/// crosses solid faces, which stay at the solid velocity (zero for walls and static colliders, the
+/// collider's motion for moving ones).
 #include "core/Boundary.h"
 #include "core/Fields.h"
 #include "stages/Stage.h"
@@ -60,7 +61,7 @@ private:
                     Coord lo = hi;
                     lo[a] -= 1;
                     if (fb.isSolidFace(hi, a)) {
-                        u[a] = 0.0f;
+                        u[a] = fb.solidVelocity(hi, a);
                         bits |= (1 << a) | (1 << (kSolidShift + a));
                     } else if (fb.isLiquid(lo) || fb.isLiquid(hi)) {
                         bits |= 1 << a;

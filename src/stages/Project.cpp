@@ -9,7 +9,8 @@
 /// ghost-fluid Dirichlet (q = 0 on the interface at theta = phi_c / (phi_c - phi_nb); Gibou et
 /// al. 2002, Enright et al. 2003; a cell is liquid only deeper than kMinTheta cells, so theta is
 /// never clamped in a usual band, see Boundary.h); open domain sides are q = 0 one cell out
-/// (theta = 1); walls and colliders are Neumann with the solid's velocity (zero here). The matrix
+/// (theta = 1); walls and colliders are Neumann with the solid's velocity (zero at walls and static
+/// colliders). The matrix
 /// is a math::pcg::SparseStencilMatrix built with per-face coefficients, so the variable-density
 /// SPH solve (Losasso et al. 2008, section IV) can reuse this assembly.
 ///
@@ -83,14 +84,14 @@ public:
     }
 
 private:
-    /// The liquid's faces: solid faces are Neumann at rest, liquid neighbours unknowns, open
+    /// The liquid's faces: solid faces are Neumann at the solid's velocity, liquid neighbours unknowns, open
     /// sides Dirichlet one cell out, air ghost-fluid Dirichlet at theta.
     struct LiquidFaces {
         FluidBoundary fb;
         tree::ValueAccessor<const Vec3fTree> vel;
         FaceTerm face(const Coord& c, const Coord& nb, const Coord& faceVoxel, int a)
         {
-            if (fb.isSolidFace(faceVoxel, a)) return {};
+            if (fb.isSolidFace(faceVoxel, a)) return {FaceTerm::Neumann, 0, fb.solidVelocity(faceVoxel, a)};
             const double u = vel.getValue(faceVoxel)[a];
             if (fb.isLiquid(nb)) return {FaceTerm::Unknown, 1.0, u};
             if (fb.isOpenOutside(nb)) return {FaceTerm::Dirichlet, 1.0, u};
@@ -123,7 +124,7 @@ private:
                     const bool liqLo = fb.isLiquid(lo), liqHi = fb.isLiquid(hi);
                     if (!liqLo && !liqHi) continue; // air face: extrapolation sets it
                     if (fb.isSolidFace(hi, a)) {
-                        u[a] = 0.0f;
+                        u[a] = fb.solidVelocity(hi, a);
                         continue;
                     }
                     const double qLo = liqLo ? q[Index32(idx.getValue(lo))] : 0.0;

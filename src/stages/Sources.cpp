@@ -2,7 +2,11 @@
 /// @file Sources.cpp
 /// @brief `liquidSources`: while a source is active its shape is liquid (phi = min(phi,
 /// phi_source)) and every face inside it moves at the source's velocity. Volume control's target
-/// grows by what the sources add.
+/// grows by what the sources add: the shape's volume as it switches on, then a moving source's
+/// flux Q = integral over its surface of max(0, v.n) dA (|v| times the area it presents to v),
+/// and a still source (v = 0) what refilling it adds. Counting a moving source's refill instead
+/// would book the advection's rounding of the shape's edges, refilled every substep, as inflow
+/// (+10 % on a 4-cell jet, measured).
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
 #include "stages/Stage.h"
@@ -11,6 +15,8 @@
 
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Interpolation.h>
+
+#include <cmath>
 
 namespace spindrift {
 
@@ -27,9 +33,20 @@ public:
     {
         const auto& sources = mScene.liquid.sources;
         if (mShapes.empty())
-            for (const auto& src : sources) mShapes.push_back(shapeToLevelSet(src.shape, *s.xform, 3.0f));
-        bool any = false;
-        for (const auto& src : sources) any = any || (s.time + ctx.dt > src.start && s.time < src.end);
+            for (const auto& src : sources) {
+                mShapes.push_back(shapeToLevelSet(src.shape, *s.xform, 3.0f));
+                mFlux.push_back(outflux(src.shape, *mShapes.back()));
+            }
+        bool any = false, refill = false;
+        double flux = 0;
+        for (size_t i = 0; i < sources.size(); ++i) {
+            const LiquidSourceSpec& src = sources[i];
+            if (!(s.time + ctx.dt > src.start && s.time < src.end)) continue;
+            any = true;
+            const bool starts = s.time <= src.start;
+            refill = refill || starts || mFlux[i] == 0;
+            flux += mFlux[i];
+        }
         if (!any) return;
         const double before = liquidVolume(s);
         for (size_t i = 0; i < sources.size(); ++i) {
@@ -41,10 +58,45 @@ public:
         }
         const CoordBBox cells = s.cellBox();
         outsideBeyond(s.surface->tree(), cells);
-        s.volumeTarget += std::max(0.0, liquidVolume(s) - before);
+        const double gained = std::max(0.0, liquidVolume(s) - before);
+        s.volumeTarget += refill ? std::max(gained, flux * ctx.dt) : flux * ctx.dt;
     }
 
 private:
+    /// Q = integral of max(0, v.n) dA over the shape's surface (m^3/s): exact for boxes and
+    /// spheres, else from the level set with a smeared delta (width 1.5 cells).
+    static double outflux(const ShapeSpec& shape, const FloatGrid& phi)
+    {
+        const Vec3d v(shape.velocity[0], shape.velocity[1], shape.velocity[2]);
+        if (v.lengthSqr() == 0) return 0.0;
+        if (shape.type == ShapeSpec::Type::Box) {
+            double q = 0;
+            for (int a = 0; a < 3; ++a) {
+                const int b = (a + 1) % 3, c = (a + 2) % 3;
+                q += std::abs(v[a]) * (shape.max[b] - shape.min[b]) * (shape.max[c] - shape.min[c]);
+            }
+            return q;
+        }
+        if (shape.type == ShapeSpec::Type::Sphere) return M_PI * shape.radius * shape.radius * v.length();
+        const double dx = phi.voxelSize()[0], eps = 1.5 * dx;
+        double q = 0;
+        auto acc = phi.getConstAccessor();
+        for (auto it = phi.cbeginValueOn(); it; ++it) {
+            const double p = *it;
+            if (std::abs(p) >= eps) continue;
+            Vec3d grad;
+            for (int a = 0; a < 3; ++a) {
+                Coord hi = it.getCoord(), lo = hi;
+                hi[a] += 1;
+                lo[a] -= 1;
+                grad[a] = (acc.getValue(hi) - acc.getValue(lo)) / (2 * dx);
+            }
+            const double delta = (1 + std::cos(M_PI * p / eps)) / (2 * eps);
+            q += std::max(0.0, v.dot(grad)) * delta * dx * dx * dx;
+        }
+        return q;
+    }
+
     /// Faces whose centre lies inside the source take its velocity.
     static void fillVelocity(SimState& s, const FloatGrid& shape, const Vec3& velocity)
     {
@@ -73,6 +125,7 @@ private:
 
     const Scene& mScene;
     std::vector<FloatGrid::Ptr> mShapes;
+    std::vector<double> mFlux; ///< per source: Q (m^3/s), 0 for still sources
 };
 
 } // namespace

@@ -27,6 +27,8 @@ public:
     virtual void run(SimState& state, StepContext& ctx) = 0;
 };
 
+/// Moving colliders placed at the substep's end time (stages/MoveColliders.cpp).
+std::unique_ptr<Stage> makeMoveCollidersStage(const Scene& scene);
 std::unique_ptr<Stage> makeAdvectStage(const Scene& scene);
 std::unique_ptr<Stage> makeForcesStage(const Scene& scene);
 std::unique_ptr<Stage> makeProjectStage(const Scene& scene);
@@ -41,6 +43,8 @@ std::vector<std::unique_ptr<Stage>> makeTwoWayStages(const Scene& scene,
                                                      std::unique_ptr<Stage> extrapolate);
 /// Liquid sources filling their shapes (stages/Sources.cpp).
 std::unique_ptr<Stage> makeLiquidSourcesStage(const Scene& scene);
+/// Liquid sinks removing what is inside them (stages/Sinks.cpp).
+std::unique_ptr<Stage> makeLiquidSinksStage(const Scene& scene);
 /// Surfaced bubbles riding the surface (stages/Foam.cpp).
 std::unique_ptr<Stage> makeFoamStage(const Scene& scene);
 

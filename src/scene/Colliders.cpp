@@ -1,0 +1,145 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Colliders.cpp
+/// @brief Scene section `colliders`: static shapes, shapes with a constant velocity or keyframed
+/// rigid motion, and VDB file sequences (one level set per frame).
+#include "scene/SceneJson.h"
+
+#include <cmath>
+#include <cstdio>
+#include <regex>
+
+namespace spindrift {
+
+namespace {
+
+/// `$F4`, `$F` (no padding) or a run of `#` (padded to its length) in a file name.
+struct FramePattern {
+    std::size_t pos = std::string::npos, length = 0;
+    int width = 0;
+};
+
+FramePattern findFramePattern(const std::string& file)
+{
+    // Only the file name may hold the pattern, not the folders above it.
+    const std::size_t nameStart = file.find_last_of('/') + 1;
+    FramePattern p;
+    static const std::regex kPattern(R"(\$F(\d?)|#+)");
+    std::smatch m;
+    const std::string name = file.substr(nameStart);
+    if (!std::regex_search(name, m, kPattern)) return p;
+    p.pos = nameStart + std::size_t(m.position(0));
+    p.length = std::size_t(m.length(0));
+    if (name[std::size_t(m.position(0))] == '#') p.width = int(p.length);
+    else p.width = m[1].length() ? std::stoi(m[1].str()) : 0;
+    return p;
+}
+
+} // namespace
+
+bool ShapeSpec::isSequence() const
+{
+    return (type == Type::Vdb || type == Type::Mesh) && findFramePattern(file).pos != std::string::npos;
+}
+
+std::string ShapeSpec::sequenceFile(int number) const
+{
+    const FramePattern p = findFramePattern(file);
+    if (p.pos == std::string::npos) return file;
+    char digits[32];
+    std::snprintf(digits, sizeof digits, "%0*d", p.width, number);
+    return file.substr(0, p.pos) + digits + file.substr(p.pos + p.length);
+}
+
+namespace scenejson {
+
+namespace {
+
+template<std::size_t N>
+std::vector<std::array<double, N>> parseKeys(const std::string& path, const Json* list,
+                                             const char* layout)
+{
+    std::vector<std::array<double, N>> keys;
+    if (!list) return keys;
+    const std::string expected = std::string("expected an array of ") + layout + " keys";
+    if (!list->is_array() || list->empty()) failValue(path, expected, list ? *list : Json());
+    for (std::size_t i = 0; i < list->size(); ++i) {
+        const Json& k = (*list)[i];
+        const std::string p = element(path, i);
+        if (!k.is_array() || k.size() != N) failValue(p, std::string("expected ") + layout, k);
+        std::array<double, N> key{};
+        for (std::size_t c = 0; c < N; ++c) {
+            if (!k[c].is_number()) failValue(p, std::string("expected ") + layout, k);
+            key[c] = k[c].get<double>();
+        }
+        if (!keys.empty() && !(key[0] > keys.back()[0]))
+            failValue(p, "times must increase (previous key at t = " +
+                             formatNumber(keys.back()[0]) + ")", k);
+        keys.push_back(key);
+    }
+    return keys;
+}
+
+RigidMotion parseMotion(const std::string& path, const Json& collider)
+{
+    const Json& j = getObject(path, collider, "motion", {"translate", "rotate", "pivot"});
+    const std::string p = child(path, "motion");
+    RigidMotion m;
+    m.translate = parseKeys<4>(child(p, "translate"), find(j, "translate"), "[t, x, y, z]");
+    m.rotate = parseKeys<5>(child(p, "rotate"), find(j, "rotate"), "[t, ax, ay, az, degrees]");
+    for (std::size_t i = 0; i < m.rotate.size(); ++i) {
+        const auto& r = m.rotate[i];
+        if (r[1] == 0 && r[2] == 0 && r[3] == 0)
+            fail(element(child(p, "rotate"), i), "the rotation axis must not be zero");
+    }
+    m.pivot = getVec3(p, j, "pivot", m.pivot);
+    return m;
+}
+
+} // namespace
+
+std::vector<ShapeSpec> parseColliders(const Json* list, const fs::path& baseDir)
+{
+    const std::string path = "colliders";
+    std::vector<ShapeSpec> colliders;
+    if (!list) return colliders;
+    if (!list->is_array()) failValue(path, "expected an array of shapes", *list);
+    for (std::size_t i = 0; i < list->size(); ++i) {
+        const std::string p = element(path, i);
+        const Json& j = (*list)[i];
+        ShapeSpec s = parseShape(p, j, baseDir, {"motion", "start_frame"});
+        s.motion = parseMotion(p, j);
+        if (find(j, "motion") && s.motion.empty())
+            fail(child(p, "motion"), "give \"translate\" or \"rotate\" keys");
+        if (!s.motion.empty() && s.velocityGiven)
+            fail(child(p, "velocity"), "give either a velocity or a motion, not both");
+        if (!s.motion.empty() && s.isSequence())
+            fail(child(p, "motion"), "a file sequence moves by its frames; it takes no motion");
+        if (find(j, "start_frame") && !s.isSequence())
+            fail(child(p, "start_frame"), "only a file sequence (a file name with $F4 or ####) "
+                                          "takes a start frame");
+        s.startFrame = getInt(p, j, "start_frame", s.startFrame, Limit{});
+        colliders.push_back(s);
+    }
+    return colliders;
+}
+
+Json collidersToJson(const std::vector<ShapeSpec>& colliders)
+{
+    Json list = Json::array();
+    for (const ShapeSpec& s : colliders) {
+        Json j = shapeToJson(s);
+        if (!s.motion.empty()) {
+            Json m;
+            if (!s.motion.translate.empty()) m["translate"] = s.motion.translate;
+            if (!s.motion.rotate.empty()) m["rotate"] = s.motion.rotate;
+            m["pivot"] = s.motion.pivot;
+            j["motion"] = m;
+        }
+        if (s.isSequence()) j["start_frame"] = s.startFrame;
+        list.push_back(j);
+    }
+    return list;
+}
+
+} // namespace scenejson
+} // namespace spindrift

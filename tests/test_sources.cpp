@@ -1,0 +1,194 @@
+// SPDX-License-Identifier: Apache-2.0
+/// Liquid sources and sinks against their analytic flux, and what the cache carries for
+/// renderers: half-float grids, the surface mesh, points attributes and ids across frames.
+#include "TestUtil.h"
+
+#include <spindrift/Assets.h>
+#include <spindrift/Cache.h>
+#include <spindrift/Simulation.h>
+
+#include <openvdb/io/File.h>
+#include <openvdb/points/PointDataGrid.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+
+using namespace spindrift;
+using openvdb::Vec3d;
+
+namespace {
+
+/// A square jet: a source box of 4 x 4 cells' cross-section (0.08 m)^2 at u = 1 m/s, no gravity;
+/// its flux is Q = 6.4e-3 m^3/s.
+std::string jetScene(const std::string& sinks, int frames)
+{
+    return R"({ "name": "jet",
+      "domain": { "max": [0.64, 0.32, 0.32], "voxel_size": 0.02,
+                  "boundary": { "x+": "open", "y+": "wall" } },
+      "time": { "fps": 30, "frames": )" + std::to_string(frames) + R"( },
+      "physics": { "gravity": [0, 0, 0] },
+      "liquid": { "sources": [ { "type": "box", "min": [0.04, 0.12, 0.12], "max": [0.12, 0.2, 0.2],
+                                 "velocity": [1, 0, 0] } ],
+                  "sinks": )" + sinks + R"( } })";
+}
+constexpr double kJetFlux = 0.08 * 0.08 * 1.0;
+
+} // namespace
+
+TEST(Sources, BoxSourceAddsItsAnalyticFlux)
+{
+    const Scene scene = parseScene(jetScene("[]", 9), ".");
+    Simulation sim(scene);
+    std::map<int, double> volume;
+    for (int f = 1; f <= 9; ++f) volume[f] = sim.advanceFrame().liquidVolume;
+    // From frame 6 (0.2 s: volume control has returned the start-up deficit, the box's edges
+    // rounded by the first advection, within 4 tau) to frame 9 (0.3 s, before the jet's front
+    // reaches the open side at x = 0.64 m).
+    const double rate = (volume[9] - volume[6]) / (3.0 / 30.0);
+    std::string trace;
+    for (auto& [f, v] : volume) trace += std::to_string(v * 1e4).substr(0, 6) + " ";
+    EXPECT_NEAR(rate, kJetFlux, 0.05 * kJetFlux) << trace;
+}
+
+TEST(Sinks, SinkInTheJetRemovesItsFlux)
+{
+    const Scene scene = parseScene(
+        jetScene(R"([ { "type": "box", "min": [0.38, 0.06, 0.06], "max": [0.58, 0.26, 0.26] } ])", 18),
+        ".");
+    Simulation sim(scene);
+    std::map<int, double> volume, target;
+    for (int f = 1; f <= 18; ++f) {
+        const FrameStats st = sim.advanceFrame();
+        volume[f] = st.liquidVolume;
+        target[f] = st.volumeTarget;
+    }
+    // Once the jet's front is in the sink (0.26 m from the source at 1 m/s), the liquid stops
+    // growing: the sink takes Q. Its removal is also what the volume target books.
+    const double dt = 6.0 / 30.0;
+    const double growth = (volume[18] - volume[12]) / dt;
+    EXPECT_LT(std::abs(growth), 0.05 * kJetFlux) << "liquid growth " << growth << " m^3/s";
+    const double removed = kJetFlux - (target[18] - target[12]) / dt;
+    EXPECT_NEAR(removed, kJetFlux, 0.05 * kJetFlux);
+    // Nothing lives inside the sink.
+    for (size_t i = 0; i < sim.state().particles.size(); ++i) {
+        const auto& p = sim.state().particles.position[i];
+        const bool inside = p[0] > 0.39 && p[0] < 0.57 && p[1] > 0.07 && p[1] < 0.25 &&
+                            p[2] > 0.07 && p[2] < 0.25;
+        ASSERT_FALSE(inside) << "particle at " << p;
+    }
+}
+
+TEST(CacheOut, HalfFloatsApplyToVelocityNotTheSurface)
+{
+    test::TempDir dir("half");
+    Scene scene = parseScene(test::tinyScene("half", 2), dir.path.string());
+    scene.output.half = true;
+    scene.output.dir = (dir.path / "cache").string();
+    std::filesystem::create_directories(scene.output.dir);
+    Simulation sim(scene);
+    sim.advanceFrame();
+    writeFrame(scene, sim.state(), scene.output.dir);
+    openvdb::io::File file(framePath(scene.output.dir, "half", 1));
+    file.open();
+    EXPECT_TRUE(file.readGridMetadata("vel")->saveFloatAsHalf());
+    EXPECT_FALSE(file.readGridMetadata("surface")->saveFloatAsHalf());
+    // Half floats keep 11 significant bits: the velocity read back is within 2^-10 relative.
+    auto vel = openvdb::gridPtrCast<openvdb::Vec3fGrid>(file.readGrid("vel"));
+    auto half = vel->getConstAccessor();
+    scene.output.half = false;
+    writeFrame(scene, sim.state(), scene.output.dir);
+    openvdb::io::File full(framePath(scene.output.dir, "half", 1));
+    full.open();
+    auto exact = openvdb::gridPtrCast<openvdb::Vec3fGrid>(full.readGrid("vel"));
+    double worst = 0;
+    for (auto it = exact->cbeginValueOn(); it; ++it)
+        for (int a = 0; a < 3; ++a)
+            worst = std::max(worst, double(std::abs(half.getValue(it.getCoord())[a] - (*it)[a])) /
+                                        std::max(1e-3, double(std::abs((*it)[a]))));
+    EXPECT_LT(worst, 1.0 / 1024);
+}
+
+TEST(CacheOut, PlyMeshIsClosedAndEnclosesTheLiquidVolume)
+{
+    test::TempDir dir("ply");
+    Scene scene = parseScene(R"({ "name": "blob", "domain": { "max": [0.32,0.32,0.32], "voxel_size": 0.02 },
+        "time": { "frames": 1 },
+        "liquid": { "initial": [ { "type": "sphere", "center": [0.15, 0.17, 0.16], "radius": 0.12 } ] },
+        "output": { "mesh": "ply" } })", dir.path.string());
+    scene.output.dir = dir.path.string();
+    SimState s = makeInitialState(scene);
+    s.frame = 1;
+    writeFrame(scene, s, dir.path.string());
+    const std::string ply = meshFramePath(dir.path.string(), "blob", 1, OutputSpec::Mesh::Ply);
+    std::ifstream in(ply, std::ios::binary);
+    std::string header;
+    for (std::string line; std::getline(in, line) && line != "end_header";) header += line + "\n";
+    EXPECT_NE(header.find("property float vx"), std::string::npos);
+    ShapeSpec shape;
+    shape.type = ShapeSpec::Type::Mesh;
+    shape.file = ply;
+    shape.jsonPath = "test";
+    const MeshData mesh = readMesh(shape);
+    EXPECT_TRUE(mesh.closed);
+    // Divergence theorem: sum over triangles of det(a, b, c) / 6 is the enclosed volume, positive
+    // for outward (counter-clockwise seen from outside) winding.
+    double volume = 0;
+    for (const auto& t : mesh.triangles) {
+        const Vec3d a(mesh.points[t[0]]), b(mesh.points[t[1]]), c(mesh.points[t[2]]);
+        volume += a.dot(b.cross(c)) / 6.0;
+    }
+    // Against the level set's own volume: the mesh is its zero iso-surface (marching cubes'
+    // chords cut about 2 % off a 6-cell sphere).
+    const double lsVolume = liquidVolume(s);
+    EXPECT_NEAR(volume, lsVolume, 0.03 * lsVolume);
+}
+
+TEST(CacheOut, SprayPointsCarryAttributesAndIdsFollowTheirFlight)
+{
+    test::TempDir dir("ids");
+    const Scene scene = parseScene(R"({ "name": "dam", "domain": { "max": [1.6, 0.8, 0.4],
+        "voxel_size": 0.04, "boundary": {"y+": "open"} },
+        "time": { "fps": 24, "frames": 14 },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.4,0.4] } ] },
+        "output": { "channels": ["surface", "spray"] } })", dir.path.string());
+    Simulation sim(scene);
+    const double dt = 1.0 / 24;
+    std::map<int64_t, std::pair<openvdb::Vec3f, openvdb::Vec3f>> before;
+    std::vector<double> errors;
+    for (int f = 1; f <= 14; ++f) {
+        sim.advanceFrame();
+        writeFrame(scene, sim.state(), dir.path.string());
+        openvdb::io::File file(framePath(dir.path.string(), "dam", f));
+        file.open();
+        auto grid = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("spray"));
+        std::map<int64_t, std::pair<openvdb::Vec3f, openvdb::Vec3f>> now;
+        for (auto leaf = grid->tree().cbeginLeaf(); leaf; ++leaf) {
+            for (const char* name : {"P", "v", "pscale", "id", "age"})
+                ASSERT_TRUE(leaf->hasAttribute(name)) << name;
+            openvdb::points::AttributeHandle<openvdb::Vec3f> P(leaf->constAttributeArray("P"));
+            openvdb::points::AttributeHandle<openvdb::Vec3f> v(leaf->constAttributeArray("v"));
+            openvdb::points::AttributeHandle<int64_t> id(leaf->constAttributeArray("id"));
+            for (auto it = leaf->beginIndexOn(); it; ++it) {
+                const Vec3d x = grid->transform().indexToWorld(it.getCoord().asVec3d() +
+                                                               Vec3d(P.get(*it)));
+                now[id.get(*it)] = {openvdb::Vec3f(x), v.get(*it)};
+            }
+        }
+        for (const auto& [id, xv] : now) {
+            auto old = before.find(id);
+            if (old == before.end()) continue;
+            // A ballistic flight: x1 = x0 + v0 dt + g dt^2 / 2 (free of walls for most).
+            const openvdb::Vec3f predicted = old->second.first + old->second.second * float(dt) +
+                                             openvdb::Vec3f(0, float(-9.81 * 0.5 * dt * dt), 0);
+            errors.push_back((xv.first - predicted).length());
+        }
+        before = now;
+    }
+    ASSERT_GT(errors.size(), 20u) << "too little spray lived across frames to compare";
+    std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+    EXPECT_LT(errors[errors.size() / 2], 0.1 * 0.04);
+}
