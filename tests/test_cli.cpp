@@ -201,15 +201,19 @@ TEST(Cli, VdbAssetErrorsNameFieldAndFile)
     }
 }
 
-TEST(Cli, MovingColliderIsRefusedNotIgnored)
+TEST(Cli, MovingColliderRunsAndAMissingSequenceFileIsBadInput)
 {
     TempDir dir("cli");
     const std::string scene = dir.write("m.json", tinyScene("m", 1, R"(, "colliders": [
         { "type": "box", "min": [0.2,0,0], "max": [0.3,0.1,0.3], "velocity": [1,0,0] } ])"));
     std::string out;
-    EXPECT_EQ(runCli({"check", scene}, out, dir.path), 2);
-    EXPECT_NE(out.find("colliders[0].velocity: moving colliders are not supported yet"),
-              std::string::npos) << out;
+    EXPECT_EQ(runCli({"run", scene}, out, dir.path), 0) << out;
+    const std::string seq = dir.write("s.json", tinyScene("s", 1, R"(, "colliders": [
+        { "type": "vdb", "file": "rock.$F4.vdb", "grid": "rock" } ])"));
+    EXPECT_EQ(runCli({"check", seq}, out, dir.path), 2);
+    EXPECT_NE(out.find("colliders[0].file: no such file"), std::string::npos) << out;
+    EXPECT_NE(out.find("rock.0001.vdb"), std::string::npos) << out;
+    EXPECT_EQ(lineCount(out), 1) << out;
 }
 
 TEST(Cli, RunWritesCacheAndSaysWhere)

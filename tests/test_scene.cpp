@@ -558,7 +558,7 @@ TEST(SceneErrors, BadEnumValueListsChoices)
     EXPECT_EQ(errorOf(R"({"output": {"compression": "gzip"}})"),
               R"(output.compression: expected one of "blosc", "zip", "none", got "gzip")");
     EXPECT_EQ(errorOf(R"({"colliders": [{"type": "cone"}]})"),
-              R"(colliders[0].type: expected one of "box", "sphere", "vdb", got "cone")");
+              R"(colliders[0].type: expected one of "box", "sphere", "vdb", "mesh", got "cone")");
 }
 
 TEST(SceneErrors, UnknownChannelListsKnownChannels)
@@ -583,7 +583,7 @@ TEST(SceneErrors, MissingRequiredShapeKeyNamesShapeType)
     EXPECT_EQ(errorOf(R"({"colliders": [{"type": "box", "min": [0,0,0]}]})"),
               R"(colliders[0]: missing key "max" (required for a box))");
     EXPECT_EQ(errorOf(R"({"colliders": [{"min": [0,0,0], "max": [1,1,1]}]})"),
-              R"(colliders[0]: missing key "type" (expected one of "box", "sphere", "vdb"))");
+              R"(colliders[0]: missing key "type" (expected one of "box", "sphere", "vdb", "mesh"))");
 }
 
 TEST(SceneErrors, NonIntegerFramesIsRejected)

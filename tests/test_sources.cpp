@@ -54,31 +54,34 @@ TEST(Sources, BoxSourceAddsItsAnalyticFlux)
     EXPECT_NEAR(rate, kJetFlux, 0.05 * kJetFlux) << trace;
 }
 
-TEST(Sinks, SinkInTheJetRemovesItsFlux)
+TEST(Sinks, SinkRemovesTheLiquidInsideItAndBooksIt)
 {
-    const Scene scene = parseScene(
-        jetScene(R"([ { "type": "box", "min": [0.38, 0.06, 0.06], "max": [0.58, 0.26, 0.26] } ])", 18),
-        ".");
+    // A still pool without gravity; a sink box inside it, active for the first substep only,
+    // takes exactly the liquid in its shape, with the markers there, and the volume target
+    // falls by the same amount (so volume control does not put it back).
+    const Scene scene = parseScene(R"({ "name": "drain",
+      "domain": { "max": [0.32, 0.32, 0.32], "voxel_size": 0.02 },
+      "time": { "fps": 30, "frames": 2 },
+      "physics": { "gravity": [0, 0, 0] },
+      "liquid": { "initial": [ { "type": "box", "min": [0, 0, 0], "max": [0.32, 0.2, 0.32] } ],
+                  "sinks": [ { "type": "box", "min": [0.1, 0.04, 0.1], "max": [0.22, 0.12, 0.22],
+                               "end": 0.001 } ] } })", ".");
     Simulation sim(scene);
-    std::map<int, double> volume, target;
-    for (int f = 1; f <= 18; ++f) {
-        const FrameStats st = sim.advanceFrame();
-        volume[f] = st.liquidVolume;
-        target[f] = st.volumeTarget;
-    }
-    // Once the jet's front is in the sink (0.26 m from the source at 1 m/s), the liquid stops
-    // growing: the sink takes Q. Its removal is also what the volume target books.
-    const double dt = 6.0 / 30.0;
-    const double growth = (volume[18] - volume[12]) / dt;
-    EXPECT_LT(std::abs(growth), 0.05 * kJetFlux) << "liquid growth " << growth << " m^3/s";
-    const double removed = kJetFlux - (target[18] - target[12]) / dt;
-    EXPECT_NEAR(removed, kJetFlux, 0.05 * kJetFlux);
-    // Nothing lives inside the sink.
+    const double v0 = liquidVolume(sim.state());
+    const FrameStats f1 = sim.advanceFrame();
+    const FrameStats f2 = sim.advanceFrame();
+    const double box = 0.12 * 0.08 * 0.12;
+    // The level set rounds the hole's twelve edges (about dx^2 / 4 of section each: 4 % here).
+    EXPECT_NEAR(v0 - f1.liquidVolume, box, 0.05 * box);
+    EXPECT_NEAR(v0 - f1.volumeTarget, v0 - f1.liquidVolume, 1e-3 * box);
+    EXPECT_NEAR(f2.liquidVolume, f1.liquidVolume, 0.03 * box); // the hole stays
     for (size_t i = 0; i < sim.state().particles.size(); ++i) {
         const auto& p = sim.state().particles.position[i];
-        const bool inside = p[0] > 0.39 && p[0] < 0.57 && p[1] > 0.07 && p[1] < 0.25 &&
-                            p[2] > 0.07 && p[2] < 0.25;
-        ASSERT_FALSE(inside) << "particle at " << p;
+        const bool inside = p[0] > 0.11 && p[0] < 0.21 && p[1] > 0.05 && p[1] < 0.11 &&
+                            p[2] > 0.11 && p[2] < 0.21;
+        ASSERT_FALSE(inside && isMarker(sim.state().particles.kind[i]) &&
+                     sim.state().particles.kind[i] == ParticleKind::Negative)
+            << "liquid marker left inside the sink at " << p;
     }
 }
 
