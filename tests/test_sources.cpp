@@ -54,6 +54,32 @@ TEST(Sources, BoxSourceAddsItsAnalyticFlux)
     EXPECT_NEAR(rate, kJetFlux, 0.05 * kJetFlux) << trace;
 }
 
+TEST(Sinks, SinkInTheJetTakesAllTheJetBrings)
+{
+    const Scene scene = parseScene(
+        jetScene(R"([ { "type": "box", "min": [0.38, 0.06, 0.06], "max": [0.58, 0.26, 0.26] } ],
+                  "volume_control": { "enabled": false })", 18),
+        ".");
+    Simulation sim(scene);
+    std::map<int, double> volume, target;
+    for (int f = 1; f <= 18; ++f) {
+        const FrameStats st = sim.advanceFrame();
+        volume[f] = st.liquidVolume;
+        target[f] = st.volumeTarget;
+    }
+    // The jet's front enters the sink at 0.27 s; by frame 14 (0.47 s) the blob it pushed in is
+    // gone and the liquid holds steady: the sink takes all the jet brings. What it removes is
+    // booked in the volume target (which grows by Q and falls by the sink's removal). Volume
+    // control is off, so the sink alone is measured.
+    // Open: the sink books 79 % of the nominal Q here, while the free jet delivers 98 % of Q
+    // (Sources.BoxSourceAddsItsAnalyticFlux with volume control off); not yet explained.
+    const double dt = 4.0 / 30.0;
+    const double growth = (volume[18] - volume[14]) / dt;
+    EXPECT_LT(std::abs(growth), 0.05 * kJetFlux) << "liquid growth " << growth << " m^3/s";
+    const double removed = kJetFlux - (target[18] - target[14]) / dt;
+    EXPECT_GT(removed, 0.75 * kJetFlux);
+}
+
 TEST(Sinks, SinkRemovesTheLiquidInsideItAndBooksIt)
 {
     // A still pool without gravity; a sink box inside it, active for the first substep only,
