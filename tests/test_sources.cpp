@@ -71,13 +71,15 @@ TEST(Sinks, SinkInTheJetTakesAllTheJetBrings)
     // gone and the liquid holds steady: the sink takes all the jet brings. What it removes is
     // booked in the volume target (which grows by Q and falls by the sink's removal). Volume
     // control is off, so the sink alone is measured.
-    // Open: the sink books 79 % of the nominal Q here, while the free jet delivers 98 % of Q
-    // (Sources.BoxSourceAddsItsAnalyticFlux with volume control off); not yet explained.
+    // Measured: the sink books 84 % of the nominal Q; the rest is what the 4-cell jet loses to
+    // the level set's dissipation on its 0.26 m way with volume control off (a free jet's own
+    // growth falls from 1.0 Q to 0.9 Q as it lengthens to 0.3 m). The sink itself removes
+    // exactly what is inside it (the next test).
     const double dt = 4.0 / 30.0;
     const double growth = (volume[18] - volume[14]) / dt;
     EXPECT_LT(std::abs(growth), 0.05 * kJetFlux) << "liquid growth " << growth << " m^3/s";
     const double removed = kJetFlux - (target[18] - target[14]) / dt;
-    EXPECT_GT(removed, 0.75 * kJetFlux);
+    EXPECT_GT(removed, 0.8 * kJetFlux);
 }
 
 TEST(Sinks, SinkRemovesTheLiquidInsideItAndBooksIt)

@@ -9,12 +9,15 @@
 /// (+10 % on a 4-cell jet, measured).
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
+#include "levelset/ParticleLevelSet.h"
 #include "stages/Stage.h"
 
 #include <spindrift/Shapes.h>
 
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Interpolation.h>
+
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 
@@ -58,11 +61,52 @@ public:
         }
         const CoordBBox cells = s.cellBox();
         outsideBeyond(s.surface->tree(), cells);
+        if (mScene.pls.enabled) seedAroundSources(s, ctx.dt);
         const double gained = std::max(0.0, liquidVolume(s) - before);
         s.volumeTarget += refill ? std::max(gained, flux * ctx.dt) : flux * ctx.dt;
     }
 
 private:
+    /// New liquid needs markers, or the particle level set cannot hold it: a jet left to the
+    /// plain level set thins as it lengthens (it delivered 79 % of its flux to a sink 0.26 m
+    /// away, measured). Seed the band cells around the active sources.
+    void seedAroundSources(SimState& s, double dt) const
+    {
+        CoordBBox box;
+        for (size_t i = 0; i < mShapes.size(); ++i) {
+            const LiquidSourceSpec& src = mScene.liquid.sources[i];
+            if (!(s.time + dt > src.start && s.time < src.end)) continue;
+            box.expand(mShapes[i]->evalActiveVoxelBoundingBox());
+        }
+        box.expand(2);
+        box.intersect(s.cellBox());
+        if (box.empty()) return;
+        ParticleSet& p = s.particles;
+        // The source's shape is liquid now: air-side markers carried into it would carve the
+        // new liquid away at the next correction.
+        std::vector<uint8_t> keep(p.size(), 1);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size()), [&](const auto& r) {
+            std::vector<tree::ValueAccessor<const FloatTree>> shapes;
+            for (size_t i = 0; i < mShapes.size(); ++i) shapes.emplace_back(mShapes[i]->tree());
+            for (size_t n = r.begin(); n != r.end(); ++n) {
+                if (p.kind[n] != ParticleKind::Positive) continue;
+                const Vec3d x = s.xform->worldToIndex(Vec3d(p.position[n]));
+                for (size_t i = 0; i < shapes.size(); ++i) {
+                    const LiquidSourceSpec& src = mScene.liquid.sources[i];
+                    if (!(s.time + dt > src.start && s.time < src.end)) continue;
+                    if (tools::BoxSampler::sample(shapes[i], x) < 0) keep[n] = 0;
+                }
+            }
+        });
+        p.compact(keep);
+        const PlsSettings pls = PlsSettings::fromScene(mScene);
+        p.sortByLeaf(*s.xform);
+        seedMarkers(*s.surface, box, p, pls, uint64_t(std::llround(s.time * 1e6)) + 7,
+                    s.collider.get());
+        adjustRadii(*s.surface, p, pls);
+        p.sortByLeaf(*s.xform);
+    }
+
     /// Q = integral of max(0, v.n) dA over the shape's surface (m^3/s): exact for boxes and
     /// spheres, else from the level set with a smeared delta (width 1.5 cells).
     static double outflux(const ShapeSpec& shape, const FloatGrid& phi)
