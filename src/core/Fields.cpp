@@ -91,6 +91,31 @@ double liquidVolume(const SimState& s)
     return (bandCells + double(inside->activeVoxelCount())) * dx * dx * dx;
 }
 
+double liquidVolumeIn(const SimState& s, const CoordBBox& boxIn)
+{
+    CoordBBox box = boxIn;
+    box.intersect(s.cellBox());
+    if (box.empty()) return 0.0;
+    const double dx = s.voxelSize();
+    const double cells = tbb::parallel_reduce(
+        tbb::blocked_range<int>(box.min().x(), box.max().x() + 1), 0.0,
+        [&](const tbb::blocked_range<int>& r, double sum) {
+            tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
+            std::optional<tree::ValueAccessor<const FloatTree>> solid;
+            if (s.collider) solid.emplace(s.collider->tree());
+            for (int i = r.begin(); i != r.end(); ++i)
+                for (int j = box.min().y(); j <= box.max().y(); ++j)
+                    for (int k = box.min().z(); k <= box.max().z(); ++k) {
+                        const Coord c(i, j, k);
+                        if (solid && solid->getValue(c) < 0) continue;
+                        sum += cellLiquidFraction(phi, c, dx);
+                    }
+            return sum;
+        },
+        std::plus<double>());
+    return cells * dx * dx * dx;
+}
+
 double maxVelocity(const Vec3fGrid& velocity)
 {
     tree::LeafManager<const Vec3fTree> leaves(velocity.tree());

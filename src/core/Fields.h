@@ -78,6 +78,11 @@ double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
 /// Largest |u| component magnitude over the active faces (m/s).
 double maxVelocity(const openvdb::Vec3fGrid& velocity);
 
+/// liquidVolume counted over the cells of @a box only (clipped to the domain, collider cells
+/// excluded), each cell by cellLiquidFraction: what a local edit (a source, a sink) changes,
+/// at the cost of the box, not of the whole liquid.
+double liquidVolumeIn(const SimState& state, const openvdb::CoordBBox& box);
+
 /// True if any active value is NaN or infinite.
 bool hasNonFinite(const openvdb::FloatGrid& grid);
 bool hasNonFinite(const openvdb::Vec3fGrid& grid);

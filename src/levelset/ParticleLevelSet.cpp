@@ -64,11 +64,16 @@ uint64_t hashCell(const Coord& c, uint64_t seed)
 }
 
 /// Markers per cell (index-space cell containing each marker).
-std::unordered_map<Coord, int> markerCounts(const ParticleSet& p, const math::Transform& xform)
+/// Markers per cell, for the cells inside @a box only.
+std::unordered_map<Coord, int> markerCounts(const ParticleSet& p, const math::Transform& xform,
+                                            const CoordBBox& box)
 {
     std::unordered_map<Coord, int> counts;
-    for (size_t i = 0; i < p.size(); ++i)
-        if (isMarker(p.kind[i])) ++counts[xform.worldToIndexCellCentered(p.position[i])];
+    for (size_t i = 0; i < p.size(); ++i) {
+        if (!isMarker(p.kind[i])) continue;
+        const Coord c = xform.worldToIndexCellCentered(p.position[i]);
+        if (box.isInside(c)) ++counts[c];
+    }
     return counts;
 }
 
@@ -81,11 +86,12 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
     const double dx = xform.voxelSize()[0];
     const float band = float(s.bandCells * dx), rMin = float(s.radiusMin * dx),
                 rMax = float(s.radiusMax * dx);
-    const auto counts = markerCounts(particles, xform);
+    const auto counts = markerCounts(particles, xform, cells);
 
     tree::LeafManager<const FloatTree> leaves(phi.tree());
     std::vector<ParticleSet> perLeaf(leaves.leafCount());
     leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t n) {
+        if (!cells.hasOverlap(leaf.getNodeBoundingBox())) return; // a local reseed
         Accessor acc(phi.tree());
         std::optional<Accessor> solidAcc;
         if (solid) solidAcc.emplace(solid->tree());

@@ -33,7 +33,14 @@ public:
         if (mShapes.empty())
             for (const auto& sink : sinks)
                 mShapes.push_back(shapeToLevelSet(sink.shape, *s.xform, kLevelSetHalfWidth));
-        const double before = liquidVolume(s);
+        // The difference changes phi only within the sinks' bands: measure the volume there.
+        CoordBBox region;
+        for (size_t i = 0; i < sinks.size(); ++i)
+            if (s.time + ctx.dt > sinks[i].start && s.time < sinks[i].end)
+                region.expand(mShapes[i]->evalActiveVoxelBoundingBox());
+        if (region.empty()) return;
+        region.expand(int(kLevelSetHalfWidth) + 1);
+        const double before = liquidVolumeIn(s, region);
         bool any = false;
         for (size_t i = 0; i < sinks.size(); ++i) {
             if (!(s.time + ctx.dt > sinks[i].start && s.time < sinks[i].end)) continue;
@@ -44,7 +51,7 @@ public:
         }
         if (!any) return;
         outsideBeyond(s.surface->tree(), s.cellBox());
-        s.volumeTarget -= std::max(0.0, before - liquidVolume(s));
+        s.volumeTarget -= std::max(0.0, before - liquidVolumeIn(s, region));
     }
 
 private:

@@ -51,7 +51,13 @@ public:
             flux += mFlux[i];
         }
         if (!any) return;
-        const double before = liquidVolume(s);
+        // The union changes phi only within the shapes' bands: measure the volume there.
+        CoordBBox region;
+        for (size_t i = 0; i < sources.size(); ++i)
+            if (s.time + ctx.dt > sources[i].start && s.time < sources[i].end)
+                region.expand(mShapes[i]->evalActiveVoxelBoundingBox());
+        region.expand(int(kLevelSetHalfWidth) + 1);
+        const double before = liquidVolumeIn(s, region);
         for (size_t i = 0; i < sources.size(); ++i) {
             const LiquidSourceSpec& src = sources[i];
             if (!(s.time + ctx.dt > src.start && s.time < src.end)) continue;
@@ -62,7 +68,7 @@ public:
         const CoordBBox cells = s.cellBox();
         outsideBeyond(s.surface->tree(), cells);
         if (mScene.pls.enabled) seedAroundSources(s, ctx.dt);
-        const double gained = std::max(0.0, liquidVolume(s) - before);
+        const double gained = std::max(0.0, liquidVolumeIn(s, region) - before);
         s.volumeTarget += refill ? std::max(gained, flux * ctx.dt) : flux * ctx.dt;
     }
 
@@ -98,13 +104,14 @@ private:
                 }
             }
         });
+        const size_t before = p.size();
         p.compact(keep);
+        const size_t kept = p.size();
         const PlsSettings pls = PlsSettings::fromScene(mScene);
-        p.sortByLeaf(*s.xform);
         seedMarkers(*s.surface, box, p, pls, uint64_t(std::llround(s.time * 1e6)) + 7,
                     s.collider.get());
-        adjustRadii(*s.surface, p, pls);
-        p.sortByLeaf(*s.xform);
+        if (p.size() != kept) adjustRadii(*s.surface, p, pls);
+        if (p.size() != before || kept != before) p.sortByLeaf(*s.xform);
     }
 
     /// Q = integral of max(0, v.n) dA over the shape's surface (m^3/s): exact for boxes and
