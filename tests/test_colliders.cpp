@@ -151,16 +151,16 @@ TEST(Colliders, MovingPaddleDrivesTheLiquidAheadAtItsSpeed)
     // A channel full of liquid under a lid, open at its far end, no gravity: a paddle spanning
     // the cross-section moving at v must push every bit of liquid ahead of it at v (plug flow;
     // mass conservation leaves no other way). The paddle reaches back through the x- wall.
-    // Volume control is off: this tests the solid's push alone (in a full channel volume
-    // control's start-up lag drives extra outflow: +33 % here; see the README).
+    // With volume control at its default (on): the volume it holds counts cells a collider cuts
+    // by their sub-samples outside the solid; counted a whole cell at a time as the paddle's face
+    // crossed cell centres, it saw a sawtooth loss and drove the liquid 33 % too fast here.
     const double v = 0.25;
     const Scene scene = parseScene(R"({ "name": "paddle",
         "domain": { "max": [0.96, 0.16, 0.08], "voxel_size": 0.02,
                     "boundary": { "x+": "open", "y+": "wall" } },
         "time": { "fps": 30, "frames": 4 },
         "physics": { "gravity": [0, 0, 0] },
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.96, 0.16, 0.08] } ],
-                    "volume_control": { "enabled": false } },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.96, 0.16, 0.08] } ] },
         "particle_level_set": { "enabled": false },
         "colliders": [ { "type": "box", "min": [-0.2, -0.1, -0.1], "max": [0.14, 0.26, 0.18],
                          "velocity": [0.25, 0, 0] } ] })", ".");

@@ -63,13 +63,45 @@ double liquidVolume(const SimState& s)
 {
     BoolTree::Ptr inside = liquidCells(*s.surface, s.cells);
     const FloatTree& phiTree = s.surface->tree();
-    // The liquid's phi continues into colliders (see advect); those cells hold no liquid.
-    BoolTree::Ptr solid;
-    if (s.collider) {
-        solid = tools::sdfInteriorMask(s.collider->tree(), 0.0f);
-        inside->topologyDifference(*solid);
-    }
     const double dx = s.voxelSize();
+    // The liquid's phi continues into colliders (see advect); those cells hold no liquid. Cells
+    // within a cell of a collider's surface count the sub-samples that are liquid and outside
+    // the solid; cells deeper in the solid count nothing.
+    BoolTree::Ptr solid, nearSolid;
+    double nearSum = 0;
+    if (s.collider) {
+        const FloatTree& solidTree = s.collider->tree();
+        solid = tools::sdfInteriorMask(solidTree, 0.0f);
+        nearSolid = std::make_shared<BoolTree>(false);
+        tree::LeafManager<const FloatTree> solidLeaves(solidTree);
+        std::vector<BoolTree::LeafNodeType*> nearLeaves(solidLeaves.leafCount(), nullptr);
+        solidLeaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t n) {
+            auto out = std::make_unique<BoolTree::LeafNodeType>(leaf.origin(), false);
+            bool any = false;
+            for (auto it = leaf.cbeginValueOn(); it; ++it)
+                if (std::abs(*it) < dx && s.inDomain(it.getCoord())) {
+                    out->setValueOn(it.pos());
+                    any = true;
+                }
+            if (any) nearLeaves[n] = out.release();
+        });
+        for (BoolTree::LeafNodeType* leaf : nearLeaves)
+            if (leaf) nearSolid->addLeaf(leaf);
+        solid->topologyUnion(*nearSolid);
+        inside->topologyDifference(*solid);
+        tree::LeafManager<const BoolTree> near(*nearSolid);
+        nearSum = tbb::parallel_reduce(
+            near.leafRange(), 0.0,
+            [&](const auto& range, double sum) {
+                tree::ValueAccessor<const FloatTree> phi(phiTree), sol(solidTree);
+                for (auto leaf = range.begin(); leaf; ++leaf)
+                    for (auto it = leaf->cbeginValueOn(); it; ++it)
+                        if (phi.getValue(it.getCoord()) < dx)  // else no liquid reaches it
+                            sum += cellLiquidFractionOutsideSolid(phi, sol, it.getCoord());
+                return sum;
+            },
+            std::plus<double>());
+    }
     // Band voxels in the domain count by their sub-sampled fraction; interior (inactive) liquid
     // cells count fully.
     tree::LeafManager<const FloatTree> band(phiTree);
@@ -88,7 +120,7 @@ double liquidVolume(const SimState& s)
         },
         std::plus<double>());
     inside->topologyDifference(phiTree);
-    return (bandCells + double(inside->activeVoxelCount())) * dx * dx * dx;
+    return (bandCells + nearSum + double(inside->activeVoxelCount())) * dx * dx * dx;
 }
 
 double liquidVolumeIn(const SimState& s, const CoordBBox& boxIn)
@@ -107,7 +139,15 @@ double liquidVolumeIn(const SimState& s, const CoordBBox& boxIn)
                 for (int j = box.min().y(); j <= box.max().y(); ++j)
                     for (int k = box.min().z(); k <= box.max().z(); ++k) {
                         const Coord c(i, j, k);
-                        if (solid && solid->getValue(c) < 0) continue;
+                        if (solid) {
+                            const float d = solid->getValue(c);
+                            if (std::abs(d) < dx) {
+                                if (phi.getValue(c) < dx)
+                                    sum += cellLiquidFractionOutsideSolid(phi, *solid, c);
+                                continue;
+                            }
+                            if (d < 0) continue;
+                        }
                         sum += cellLiquidFraction(phi, c, dx);
                     }
             return sum;

@@ -75,6 +75,21 @@ double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
     return double(wet) / kSubSamples;
 }
 
+/// Fraction of cell @a ijk that is liquid and not solid: its 64 sub-samples where the trilinear
+/// liquid phi is negative and the collider's is positive. Used for cells within a cell of a
+/// collider's surface, so a collider moving through the liquid changes the measured volume
+/// smoothly instead of a whole cell at a time as its surface crosses cell centres.
+template<typename AccessorT>
+double cellLiquidFractionOutsideSolid(AccessorT& phi, AccessorT& solid, const openvdb::Coord& ijk)
+{
+    int wet = 0;
+    forEachSubSample(ijk, [&](const openvdb::Vec3d& x) {
+        wet += openvdb::tools::BoxSampler::sample(phi, x) < 0 &&
+               openvdb::tools::BoxSampler::sample(solid, x) > 0;
+    });
+    return double(wet) / kSubSamples;
+}
+
 /// Largest |u| component magnitude over the active faces (m/s).
 double maxVelocity(const openvdb::Vec3fGrid& velocity);
 
