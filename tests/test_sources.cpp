@@ -54,32 +54,29 @@ TEST(Sources, BoxSourceAddsItsAnalyticFlux)
     EXPECT_NEAR(rate, kJetFlux, 0.05 * kJetFlux) << trace;
 }
 
-TEST(Sinks, SinkInTheJetTakesAllTheJetBrings)
+TEST(Sinks, SinkInTheJetRemovesItsFlux)
 {
     const Scene scene = parseScene(
-        jetScene(R"([ { "type": "box", "min": [0.38, 0.06, 0.06], "max": [0.58, 0.26, 0.26] } ],
-                  "volume_control": { "enabled": false })", 18),
+        jetScene(R"([ { "type": "box", "min": [0.38, 0.06, 0.06], "max": [0.58, 0.26, 0.26] } ])", 24),
         ".");
     Simulation sim(scene);
     std::map<int, double> volume, target;
-    for (int f = 1; f <= 18; ++f) {
+    for (int f = 1; f <= 24; ++f) {
         const FrameStats st = sim.advanceFrame();
         volume[f] = st.liquidVolume;
         target[f] = st.volumeTarget;
     }
-    // The jet's front enters the sink at 0.27 s; by frame 14 (0.47 s) the blob it pushed in is
-    // gone and the liquid holds steady: the sink takes all the jet brings. What it removes is
-    // booked in the volume target (which grows by Q and falls by the sink's removal). Volume
-    // control is off, so the sink alone is measured.
-    // Measured: the sink books 84 % of the nominal Q; the rest is what the 4-cell jet loses to
-    // the level set's dissipation on its 0.26 m way with volume control off (a free jet's own
-    // growth falls from 1.0 Q to 0.9 Q as it lengthens to 0.3 m). The sink itself removes
-    // exactly what is inside it (the next test).
-    const double dt = 4.0 / 30.0;
-    const double growth = (volume[18] - volume[14]) / dt;
+    // The jet's front enters the sink at 0.27 s; from frame 18 (0.6 s) the blob it pushed in is
+    // gone and volume control has settled: the liquid holds steady and the sink takes the
+    // source's flux Q. What it removes is booked in the volume target (which grows by Q and
+    // falls by the sink's removal). Measured: 99.7 % of Q, the liquid still gaining 1.3 % of Q.
+    // (With volume control off the 4-cell jet loses 16 % of its flux to the level set's
+    // dissipation on its 0.26 m way, and the sink gets only the rest.)
+    const double dt = 6.0 / 30.0;
+    const double growth = (volume[24] - volume[18]) / dt;
     EXPECT_LT(std::abs(growth), 0.05 * kJetFlux) << "liquid growth " << growth << " m^3/s";
-    const double removed = kJetFlux - (target[18] - target[14]) / dt;
-    EXPECT_GT(removed, 0.8 * kJetFlux);
+    const double removed = kJetFlux - (target[24] - target[18]) / dt;
+    EXPECT_NEAR(removed, kJetFlux, 0.05 * kJetFlux);
 }
 
 TEST(Sinks, SinkRemovesTheLiquidInsideItAndBooksIt)
