@@ -284,11 +284,11 @@ TEST(SceneParse, KnownChannelsAreAllAccepted)
 {
     const std::vector<std::string> expected{"surface", "vel",   "pressure", "collider",
                                             "vel_mac", "spray", "bubbles", "sph_density",
-                                            "foam"};
+                                            "foam",    "mist"};
     EXPECT_EQ(knownChannels(), expected);
     const Scene s = parseScene(R"({"output": {"channels":
         ["surface", "vel", "pressure", "collider", "vel_mac", "spray", "bubbles", "sph_density",
-         "foam"]}})",
+         "foam", "mist"]}})",
                                "/");
     EXPECT_EQ(s.output.channels, expected);
 }
@@ -565,7 +565,7 @@ TEST(SceneErrors, UnknownChannelListsKnownChannels)
 {
     EXPECT_EQ(errorOf(R"({"output": {"channels": ["surface", "velocity"]}})"),
               R"(output.channels[1]: expected one of "surface", "vel", "pressure", "collider", )"
-              R"("vel_mac", "spray", "bubbles", "sph_density", "foam", got "velocity")");
+              R"("vel_mac", "spray", "bubbles", "sph_density", "foam", "mist", got "velocity")");
 }
 
 TEST(SceneErrors, DuplicateChannelIsRejected)

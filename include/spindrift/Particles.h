@@ -20,6 +20,7 @@ enum class ParticleKind : uint8_t {
     Spray = 2,    ///< removed negative: escaped liquid
     Bubble = 3,   ///< removed positive: escaped air
     Foam = 4,     ///< a bubble that reached the surface: floats on it until its lifetime ends
+    Mist = 5,     ///< fine mist carried by the air simulation (SimState::mist)
 };
 
 inline bool isMarker(ParticleKind k) { return k == ParticleKind::Negative || k == ParticleKind::Positive; }

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <stdexcept>
 #include <limits>
 #include <string>
@@ -41,8 +42,31 @@ struct RigidMotion {
     bool empty() const { return translate.empty() && rotate.empty(); }
 };
 
+/// One wave of an ocean shape. Heights and lengths in metres; `direction` is horizontal (x, z).
+struct WaveSpec {
+    /// solitary: eta = H sech^2(K (s - x0)), K = sqrt(3H / (4 h^3)), c = sqrt(g (h + H)), with
+    /// the long-wave velocity u = c eta / (h + eta) (depth-uniform), w from continuity.
+    /// linear: Airy, eta = H/2 cos(theta); stokes: second order (Dean & Dalrymple 1991).
+    enum class Type { Solitary, Linear, Stokes };
+    Type type = Type::Solitary;
+    double height = 0;       ///< H: solitary crest above the still level; linear/stokes crest to trough
+    double x0 = 0;           ///< solitary: crest position along `direction` at t = 0
+    double wavelength = 0;   ///< linear, stokes
+    double phase = 0;        ///< linear, stokes: theta = k s - omega t + phase (radians)
+    Vec3 direction{1, 0, 0}; ///< normalised by the parser; y must be 0
+};
+
+/// A still sea filling the domain's horizontal extent from the floor (domain.min y) up to `level`
+/// (world y) plus the waves, with the waves' velocity under the surface.
+struct OceanSpec {
+    double level = 0;
+    std::vector<WaveSpec> waves;
+    double floor = 0;    ///< resolved by the parser: domain.min y, the flat bottom
+    double gravity = 9.81; ///< resolved by the parser: |g| (gravity must point along -y)
+};
+
 struct ShapeSpec {
-    enum class Type { Box, Sphere, Vdb, Mesh };
+    enum class Type { Box, Sphere, Vdb, Mesh, Ocean };
     Type type = Type::Box;
     Vec3 min{0, 0, 0}, max{0, 0, 0}; ///< box corners (m)
     Vec3 center{0, 0, 0};            ///< sphere centre (m)
@@ -57,6 +81,7 @@ struct ShapeSpec {
     enum class OpenMesh { Shell, Refuse };
     OpenMesh openMesh = OpenMesh::Shell;
     double thickness = 0;             ///< open-mesh shell thickness (m); 0: two voxels
+    OceanSpec ocean;                  ///< ocean: level and waves (liquid.initial only)
     RigidMotion motion;               ///< colliders: keyframed rigid motion
     int startFrame = 1;               ///< vdb sequence: the file number at t = 0
     std::string jsonPath;             ///< e.g. "liquid.initial[2]", for error messages
@@ -131,6 +156,10 @@ struct LiquidSpec {
     std::vector<LiquidSourceSpec> sources;
     std::vector<LiquidSourceSpec> sinks; ///< liquid inside them is removed while active
     VolumeControlSpec volumeControl;
+    /// Deep water (m): only liquid within this distance of the surface is simulated; the water
+    /// below is a still reservoir (zero velocity, hydrostatic pressure) that the band sees as a
+    /// floor. 0: the whole depth.
+    double activeDepth = 0;
 };
 
 /// Particles for the diffuse SPH solver (Losasso et al. 2008, sections III-IV): a box or
@@ -215,6 +244,23 @@ struct SpraySpec {
     bool oneWay() const { return coupling == Coupling::OneWay; }
 };
 
+/// Mist (Losasso et al. 2008, Fig. 6): a secondary, one-way coupled air simulation on a coarser
+/// sparse grid, driven by drag from the SPH spray and by the liquid surface's motion, with its own
+/// pressure projection, carrying fine mist particles shed by fast spray. Keys under "mist"; off,
+/// and no cost, unless the scene has a "mist" object.
+struct MistSpec {
+    bool enabled = false;
+    int coarsening = 2;          ///< air cell = coarsening x liquid cell
+    double sourceSpeed = 3.0;    ///< spray faster than this (m/s) sheds mist
+    double rate = 20.0;          ///< mist particles per fast spray particle per second
+    double sprayDrag = 10.0;     ///< 1/s: air relaxes toward the spray's velocity where spray is
+    double surfaceDrag = 5.0;    ///< 1/s: air just above the surface relaxes toward the liquid
+    double particleDrag = 40.0;  ///< 1/s: a mist particle relaxes toward the air's velocity
+    double lifetime = 2.0;       ///< s; older mist particles are dropped
+    double radius = 0.0;         ///< pscale (m); 0: a quarter of a liquid cell
+    int64_t maxParticles = 2000000;
+};
+
 struct OutputSpec {
     std::string dir;                                   ///< resolved; default "out/<name>"
     std::vector<std::string> channels{"surface", "vel"};
@@ -238,6 +284,7 @@ struct Scene {
     LiquidSpec liquid;
     std::vector<ShapeSpec> colliders;
     SpraySpec spray;
+    MistSpec mist;
     OutputSpec output;
 
     bool wantsChannel(const std::string& c) const;
@@ -255,6 +302,7 @@ const std::vector<std::string>& knownChannels();
 
 const char* toString(BoundaryType);
 const char* toString(ShapeSpec::Type);
+const char* toString(WaveSpec::Type);
 const char* toString(OutputSpec::Mesh);
 const char* toString(SpraySpec::Coupling);
 

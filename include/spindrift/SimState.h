@@ -47,6 +47,14 @@ struct SimState {
     /// ballistic, so the liquid is exactly the uncoupled one); empty in other modes.
     ParticleSet spray;
     ParticleSet foam;                     ///< surfaced bubbles (kind Foam, with age)
+    ParticleSet mist;                     ///< mist particles (kind Mist, with age); see `mist`
+    /// Mist's air velocity: MAC faces on a grid `mist.coarsening` times coarser, staggered as
+    /// `velocity`; null without mist.
+    openvdb::Vec3fGrid::Ptr air;
+    double mistCarry = 0;                 ///< mist particles owed to the next substep
+    /// liquid.active_depth: the liquid cells simulated (within the depth of the surface); the
+    /// liquid below is the still reservoir. Null: the whole liquid.
+    openvdb::BoolTree::Ptr activeBand;
     std::vector<int64_t> sprayPending;    ///< one-way: ids removed as spray this frame
     SphFields sph;                        ///< diffuse SPH grids (null without SPH)
     std::vector<double> sourceCarry;      ///< SPH sources: fraction of a particle owed

@@ -86,6 +86,10 @@ int main(int argc, char** argv)
     run->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
     run->add_flag("--resume", resume, "Continue from the last complete frame in the cache folder");
+    double resolutionScale = 1.0;
+    run->add_option("--resolution-scale", resolutionScale,
+                    "Cells per metre times this (2: voxel_size halved, 8x the cells)")
+        ->check(CLI::PositiveNumber);
 
     bool quick = false;
     CLI::App* bench = app.add_subcommand("bench", "Measure seconds per frame, sparse scaling and "
@@ -242,7 +246,11 @@ int main(int argc, char** argv)
     cli::Progress progress;
     try {
         if (scenePath.empty()) scenePath = defaultScenePath(argv[0]);
-        const Scene scene = loadScene(scenePath);
+        Scene scene = loadScene(scenePath);
+        if (resolutionScale != 1.0) {
+            scene.domain.voxelSize /= resolutionScale;
+            if (scene.mist.enabled && scene.mist.radius > 0) scene.mist.radius /= resolutionScale;
+        }
         const CellEstimate estimate = estimateScene(scene);
 
         if (*spray) {

@@ -67,6 +67,14 @@ CellEstimate estimateScene(const Scene& scene)
             if (!info.worldBounds.empty()) va.volume = info.worldBounds.volume();
             break;
         }
+        case ShapeSpec::Type::Ocean: {
+            // Simulated cells: the sea's depth, or only its active band (liquid.active_depth).
+            const double area = (d.max[0] - d.min[0]) * (d.max[2] - d.min[2]);
+            double depth = s.ocean.level - d.min[1];
+            if (scene.liquid.activeDepth > 0) depth = std::min(depth, scene.liquid.activeDepth);
+            va = {area * depth, area};
+            break;
+        }
         case ShapeSpec::Type::Vdb: {
             // The asset's band voxels give its area; its bounds bound its volume from above.
             ShapeSpec first = s;

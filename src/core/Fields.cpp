@@ -28,17 +28,68 @@ Vec3fGrid::Ptr makeVelocityGrid(const math::Transform& xform)
     return v;
 }
 
-BoolTree::Ptr liquidCells(const FloatGrid& surface, const Coord& cells, float iso)
+namespace {
+
+/// Domain cells inside the liquid; deep interior as tiles.
+BoolTree::Ptr interiorMask(const FloatGrid& surface, const Coord& cells, float iso)
 {
     BoolTree::Ptr mask = tools::sdfInteriorMask(surface.tree(), iso);
     clipSparse(*mask, CoordBBox(Coord(0), cells - Coord(1)));  // liquid exists only in the domain
+    return mask;
+}
+
+} // namespace
+
+BoolTree::Ptr liquidCells(const FloatGrid& surface, const Coord& cells, float iso)
+{
+    BoolTree::Ptr mask = interiorMask(surface, cells, iso);
     mask->voxelizeActiveTiles();
+    return mask;
+}
+
+BoolTree::Ptr activeLiquidBand(const FloatGrid& surface, const Coord& cells, int depthCells)
+{
+    // Seed: the liquid's surface layer (-1.5 dx <= phi < 0: every column under a surface with
+    // |grad phi| ~ 1 has one), grown inward by the depth.
+    const FloatTree& phi = surface.tree();
+    const float seedDepth = float(-1.5 * surface.voxelSize()[0]);
+    auto band = std::make_shared<BoolTree>(phi, false, TopologyCopy());
+    band->voxelizeActiveTiles();
+    tree::LeafManager<BoolTree> leaves(*band);
+    leaves.foreach([&](BoolTree::LeafNodeType& leaf, size_t) {
+        const FloatTree::LeafNodeType* p = phi.probeConstLeaf(leaf.origin());
+        for (auto it = leaf.beginValueOn(); it; ++it)
+            if (!p || !(p->getValue(it.pos()) < 0 && p->getValue(it.pos()) >= seedDepth))
+                it.setValueOff();
+    });
+    tools::pruneInactive(*band);
+    if (depthCells > 1)
+        tools::dilateActiveValues(*band, depthCells - 1, tools::NN_FACE_EDGE_VERTEX,
+                                  tools::IGNORE_TILES);
+    band->topologyIntersection(*interiorMask(surface, cells, 0.0f));
+    band->voxelizeActiveTiles();
+    return band;
+}
+
+BoolTree::Ptr simulatedLiquidCells(const SimState& s, float iso)
+{
+    if (!s.activeBand) return liquidCells(*s.surface, s.cells, iso);
+    auto mask = std::make_shared<BoolTree>(*s.activeBand);
+    if (iso < 0) {
+        tree::LeafManager<BoolTree> leaves(*mask);
+        leaves.foreach([&](BoolTree::LeafNodeType& leaf, size_t) {
+            tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
+            for (auto it = leaf.beginValueOn(); it; ++it)
+                if (!(phi.getValue(it.getCoord()) < iso)) it.setValueOff();
+        });
+        tools::pruneInactive(*mask);
+    }
     return mask;
 }
 
 void fitVelocityTopology(SimState& state, int bandCells)
 {
-    BoolTree::Ptr region = liquidCells(*state.surface, state.cells);
+    BoolTree::Ptr region = simulatedLiquidCells(state);
     if (bandCells > 0) tools::dilateActiveValues(*region, bandCells, tools::NN_FACE_EDGE_VERTEX,
                                                  tools::IGNORE_TILES);
     // Clip to the domain cells plus one layer on the + sides (they hold the + boundary faces).
@@ -61,7 +112,8 @@ int extrapolationCells(const Scene& scene)
 
 double liquidVolume(const SimState& s)
 {
-    BoolTree::Ptr inside = liquidCells(*s.surface, s.cells);
+    // The whole liquid, reservoir included; the interior stays tiles (a deep sea costs its band).
+    BoolTree::Ptr inside = interiorMask(*s.surface, s.cells, 0.0f);
     const FloatTree& phiTree = s.surface->tree();
     const double dx = s.voxelSize();
     // The liquid's phi continues into colliders (see advect); those cells hold no liquid. Cells

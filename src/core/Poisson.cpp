@@ -28,7 +28,7 @@ double ghostTheta(float phiLiquid, float phiAir)
 
 BoolTree::Ptr liquidUnknowns(const SimState& s, const Scene& scene)
 {
-    BoolTree::Ptr mask = liquidCells(*s.surface, s.cells, float(-kMinTheta * s.voxelSize()));
+    BoolTree::Ptr mask = simulatedLiquidCells(s, float(-kMinTheta * s.voxelSize()));
     if (s.collider) {
         tree::LeafManager<BoolTree> leaves(*mask);
         leaves.foreach([&](BoolTree::LeafNodeType& leaf, size_t) {

@@ -3,6 +3,7 @@
 
 #include <spindrift/Assets.h>
 
+#include "core/Ocean.h"
 #include "core/SparseClip.h"
 
 #include <openvdb/tools/Composite.h>
@@ -115,6 +116,20 @@ FloatGrid::Ptr shapeToLevelSet(const ShapeSpec& shape, const math::Transform& xf
         return loadLevelSetAsset(first, xform, halfWidth);
     }
     case ShapeSpec::Type::Mesh: return loadMeshLevelSet(shape, xform, halfWidth);
+    case ShapeSpec::Type::Ocean: {
+        // The sea surface, cut by the box the parser gave it (domain, extended through walls);
+        // the box's top lies far above the waves so only the surface bounds the sea from above.
+        const OceanField sea(shape.ocean);
+        const double top = shape.ocean.level + sea.maxElevation();
+        const BBoxd box(Vec3d(shape.min[0], shape.min[1], shape.min[2]),
+                        Vec3d(shape.max[0], top + 1.0, shape.max[2]));
+        const BBoxd bounds(box.min(), Vec3d(box.max()[0], top, box.max()[2]));
+        return rasterizeSdf(
+            [&](const Vec3d& p) {
+                return std::max(sea.surfaceDistance({p[0], p[1], p[2]}), boxSignedDistance(p, box));
+            },
+            bounds, xform, halfWidth);
+    }
     }
     return nullptr;
 }

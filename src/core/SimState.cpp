@@ -5,6 +5,7 @@
 
 #include "core/Colliders.h"
 #include "core/Fields.h"
+#include "core/Ocean.h"
 #include "levelset/LevelSetAdvect.h"
 #include "levelset/ParticleLevelSet.h"
 #include "sph/Sph.h"
@@ -24,6 +25,35 @@ math::Transform::Ptr makeSimTransform(const DomainSpec& domain)
     xform->postTranslate(Vec3d(domain.min[0], domain.min[1], domain.min[2]) + Vec3d(0.5 * dx));
     return xform;
 }
+
+namespace {
+
+bool extendsThroughWalls(const ShapeSpec& s)
+{
+    return s.type == ShapeSpec::Type::Box || s.type == ShapeSpec::Type::Ocean;
+}
+
+/// Every face of the velocity topology takes the waves' velocity at its position.
+void setOceanVelocity(SimState& s, const OceanSpec& ocean)
+{
+    if (ocean.waves.empty()) return;
+    const OceanField sea(ocean);
+    tree::LeafManager<Vec3fTree> leaves(s.velocity->tree());
+    leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            Vec3f u = *it;
+            for (int a = 0; a < 3; ++a) {
+                Vec3d face = it.getCoord().asVec3d();
+                face[a] -= 0.5;
+                const Vec3d p = s.xform->indexToWorld(face);
+                u[a] += float(sea.velocity({p[0], p[1], p[2]})[a]);
+            }
+            it.setValue(u);
+        }
+    });
+}
+
+} // namespace
 
 SimState makeInitialState(const Scene& scene)
 {
@@ -46,13 +76,13 @@ SimState makeInitialState(const Scene& scene)
         if (d.boundary[2 * a] == BoundaryType::Wall) {
             clip.min()[a] -= pad;
             for (ShapeSpec& shape : liquid)
-                if (shape.type == ShapeSpec::Type::Box && shape.min[a] <= d.min[a])
+                if (extendsThroughWalls(shape) && shape.min[a] <= d.min[a])
                     shape.min[a] = d.min[a] - pad;
         }
         if (d.boundary[2 * a + 1] == BoundaryType::Wall) {
             clip.max()[a] += pad;
             for (ShapeSpec& shape : liquid)
-                if (shape.type == ShapeSpec::Type::Box && shape.max[a] >= d.max[a])
+                if (extendsThroughWalls(shape) && shape.max[a] >= d.max[a])
                     shape.max[a] = d.max[a] + pad;
         }
     }
@@ -61,8 +91,11 @@ SimState makeInitialState(const Scene& scene)
     s.surface->setName("surface");
     placeColliders(scene, s, 0.0);
 
+    updateActiveBand(s, scene);
     s.velocity = makeVelocityGrid(*s.xform);
     fitVelocityTopology(s, extrapolationCells(scene));
+    for (const ShapeSpec& shape : scene.liquid.initial)
+        if (shape.type == ShapeSpec::Type::Ocean) setOceanVelocity(s, shape.ocean);
     // Initial velocities: every face inside a moving shape takes the shape's velocity.
     for (const ShapeSpec& shape : scene.liquid.initial) {
         const Vec3f v(float(shape.velocity[0]), float(shape.velocity[1]),

@@ -169,6 +169,9 @@ void writeFrame(const Scene& scene, const SimState& state, const std::string& di
         } else if (channel == "foam") {
             grids.push_back(toPointsGrid(state.foam, *state.xform, channel,
                                          [](ParticleKind) { return true; }, false, true));
+        } else if (channel == "mist" && scene.mist.enabled) {
+            grids.push_back(toPointsGrid(state.mist, *state.xform, channel,
+                                         [](ParticleKind) { return true; }, false, true));
         } else if (channel == "sph_density" && state.sph.weight) {
             grids.push_back(sphDensity(scene, state));
         } else if (channel == "collider" && state.collider) {
@@ -209,10 +212,21 @@ void writeCheckpoint(const Scene& scene, const SimState& state, const std::strin
     if (!state.foam.empty())
         grids.push_back(toPointsGrid(state.foam, *state.xform, "foam_particles",
                                      [](ParticleKind) { return true; }, true));
+    // Mist: its particles, and the air with its own (coarser) transform, which keeps its
+    // momentum from substep to substep.
+    if (!state.mist.empty())
+        grids.push_back(toPointsGrid(state.mist, *state.xform, "mist_particles",
+                                     [](ParticleKind) { return true; }, true));
+    if (state.air) add(state.air->deepCopy(), "air_velocity");
     MetaMap meta = fileMetadata(scene, state);
     meta.insertMeta("last_reseed_frame", Int32Metadata(state.lastReseedFrame));
     meta.insertMeta("volume_target", DoubleMetadata(state.volumeTarget));
     meta.insertMeta("volume_error_integral", DoubleMetadata(state.volumeErrorIntegral));
+    if (scene.mist.enabled) {
+        // Kept apart from the points grid, which is not written while no mist exists.
+        meta.insertMeta("mist_next_id", Int64Metadata(state.mist.nextId));
+        meta.insertMeta("mist_carry", DoubleMetadata(state.mistCarry));
+    }
     meta.insertMeta("scene_fingerprint", StringMetadata(sceneFingerprint(scene)));
     std::string carry;
     for (double c : state.sourceCarry) carry += (carry.empty() ? "" : " ") + std::to_string(c);
@@ -264,6 +278,11 @@ SimState readCheckpoint(const Scene& scene, const std::string& dir)
     };
     readSet("spray_particles", s.spray);
     readSet("foam_particles", s.foam);
+    readSet("mist_particles", s.mist);
+    if (file.hasGrid("air_velocity"))
+        s.air = gridPtrCast<Vec3fGrid>(file.readGrid("air_velocity"));
+    if (auto m = meta->getMetadata<Int64Metadata>("mist_next_id")) s.mist.nextId = m->value();
+    if (auto m = meta->getMetadata<DoubleMetadata>("mist_carry")) s.mistCarry = m->value();
     if (auto m = meta->getMetadata<StringMetadata>("source_carry")) {
         std::istringstream in(m->value());
         for (double c; in >> c;) s.sourceCarry.push_back(c);

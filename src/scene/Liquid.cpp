@@ -22,7 +22,46 @@ const ShapeKeys kShapeKeys[] = {
     {ShapeSpec::Type::Sphere, {"center", "radius"}, {}},
     {ShapeSpec::Type::Vdb, {"file"}, {"grid"}},
     {ShapeSpec::Type::Mesh, {"file"}, {"open", "thickness"}},
+    {ShapeSpec::Type::Ocean, {"level"}, {"waves"}},
 };
+
+WaveSpec parseWave(const std::string& path, const Json& j)
+{
+    WaveSpec w;
+    w.type = getShapeType(path, j, kWaveTypeNames);
+    const bool solitary = w.type == WaveSpec::Type::Solitary;
+    if (solitary) checkUnknownKeys(j, path, {"type", "height", "x0", "direction"});
+    else checkUnknownKeys(j, path, {"type", "height", "wavelength", "direction", "phase"});
+    for (const char* key : solitary ? std::vector<const char*>{"height"}
+                                    : std::vector<const char*>{"height", "wavelength"})
+        if (!find(j, key)) fail(path, std::string("missing key \"") + key + "\"");
+    w.height = getNumber(path, j, "height", w.height, kPositive);
+    w.x0 = getNumber(path, j, "x0", w.x0);
+    w.wavelength = getNumber(path, j, "wavelength", w.wavelength, kPositive);
+    w.phase = getNumber(path, j, "phase", w.phase);
+    w.direction = getVec3(path, j, "direction", w.direction);
+    if (w.direction[1] != 0)
+        failValue(child(path, "direction"), "must be horizontal (y = 0)", *find(j, "direction"));
+    const double n = std::hypot(w.direction[0], w.direction[2]);
+    if (!(n > 0)) failValue(child(path, "direction"), "must not be zero", *find(j, "direction"));
+    w.direction = {w.direction[0] / n, 0.0, w.direction[2] / n};
+    return w;
+}
+
+OceanSpec parseOcean(const std::string& path, const Json& j)
+{
+    if (path.rfind("liquid.initial", 0) != 0)
+        fail(child(path, "type"), "an ocean is only an initial liquid (liquid.initial)");
+    OceanSpec o;
+    o.level = getNumber(path, j, "level", o.level);
+    const std::string wp = child(path, "waves");
+    if (const Json* waves = find(j, "waves")) {
+        if (!waves->is_array()) failValue(wp, "expected an array of waves", *waves);
+        for (std::size_t i = 0; i < waves->size(); ++i)
+            o.waves.push_back(parseWave(element(wp, i), (*waves)[i]));
+    }
+    return o;
+}
 
 } // namespace
 
@@ -68,6 +107,11 @@ ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& bas
         s.thickness = getNumber(path, j, "thickness", s.thickness, kNonNegative);
         if (s.isSequence()) fail(child(path, "file"), "mesh sequences are not supported (give a "
                                                       "single file; VDB sequences are)");
+        break;
+    case ShapeSpec::Type::Ocean:
+        if (find(j, "velocity"))
+            fail(child(path, "velocity"), "an ocean's velocity comes from its waves");
+        s.ocean = parseOcean(path, j);
         break;
     }
     s.velocityGiven = find(j, "velocity") != nullptr;
@@ -149,6 +193,19 @@ Json shapeToJson(const ShapeSpec& s)
         j["open"] = nameOf(s.openMesh, kOpenMeshNames);
         j["thickness"] = s.thickness;
         break;
+    case ShapeSpec::Type::Ocean: {
+        j["level"] = s.ocean.level;
+        Json waves = Json::array();
+        for (const WaveSpec& w : s.ocean.waves) {
+            Json jw{{"type", nameOf(w.type, kWaveTypeNames)}, {"height", w.height},
+                    {"direction", w.direction}};
+            if (w.type == WaveSpec::Type::Solitary) jw["x0"] = w.x0;
+            else { jw["wavelength"] = w.wavelength; jw["phase"] = w.phase; }
+            waves.push_back(jw);
+        }
+        j["waves"] = waves;
+        return j;
+    }
     }
     j["velocity"] = s.velocity;
     return j;
@@ -176,14 +233,48 @@ Json shapesToJson(const std::vector<ShapeSpec>& shapes)
 
 LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir)
 {
-    const Json& liquid =
-        getObject("", root, "liquid", {"initial", "sources", "sinks", "volume_control"});
+    const Json& liquid = getObject("", root, "liquid",
+                                   {"initial", "sources", "sinks", "volume_control", "active_depth"});
     LiquidSpec l;
     l.initial = parseShapes("liquid.initial", find(liquid, "initial"), baseDir);
     l.sources = parseTimedShapes("liquid.sources", find(liquid, "sources"), baseDir, true);
     l.sinks = parseTimedShapes("liquid.sinks", find(liquid, "sinks"), baseDir, false);
     l.volumeControl = parseVolumeControl(liquid);
+    l.activeDepth = getNumber("liquid", liquid, "active_depth", l.activeDepth, kNonNegative);
     return l;
+}
+
+void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSpec& physics)
+{
+    const auto& g = physics.gravity;
+    for (ShapeSpec& s : liquid.initial) {
+        if (s.type != ShapeSpec::Type::Ocean) continue;
+        OceanSpec& o = s.ocean;
+        if (g[0] != 0 || g[2] != 0 || !(g[1] < 0))
+            fail(child(s.jsonPath, "type"), "an ocean needs gravity along -y (physics.gravity)");
+        if (!(o.level > domain.min[1] && o.level < domain.max[1]))
+            fail(child(s.jsonPath, "level"), "must lie inside the domain's y range (" +
+                                                 formatNumber(domain.min[1]) + ", " +
+                                                 formatNumber(domain.max[1]) + ")");
+        o.floor = domain.min[1];
+        o.gravity = -g[1];
+        const double h = o.level - o.floor;
+        for (std::size_t i = 0; i < o.waves.size(); ++i) {
+            const WaveSpec& w = o.waves[i];
+            const std::string wp = element(child(s.jsonPath, "waves"), i);
+            // McCowan's limit: a solitary wave higher than 0.78 h breaks at once.
+            if (w.type == WaveSpec::Type::Solitary && w.height > 0.78 * h)
+                fail(child(wp, "height"), "must be at most 0.78 x the depth (" + formatNumber(h) +
+                                              " m): higher solitary waves break at once");
+            if (w.type != WaveSpec::Type::Solitary && w.height > w.wavelength / 7)
+                fail(child(wp, "height"), "must be at most wavelength / 7 (the steepest "
+                                          "Stokes wave)");
+        }
+        // The sea spans the domain horizontally and rises from the floor; the clip to the domain
+        // (and the extension through walls) treats it as this box.
+        s.min = {domain.min[0], domain.min[1], domain.min[2]};
+        s.max = {domain.max[0], domain.max[1], domain.max[2]};
+    }
 }
 
 Json liquidToJson(const LiquidSpec& l)
@@ -192,7 +283,8 @@ Json liquidToJson(const LiquidSpec& l)
             {"sources", timedShapesToJson(l.sources, true)},
             {"sinks", timedShapesToJson(l.sinks, false)},
             {"volume_control", {{"enabled", l.volumeControl.enabled},
-                                {"time_constant", l.volumeControl.timeConstant}}}};
+                                {"time_constant", l.volumeControl.timeConstant}}},
+            {"active_depth", l.activeDepth}};
 }
 
 PlsSpec parsePls(const Json& root)

@@ -35,7 +35,8 @@ std::vector<std::string> parseChannels(const std::string& path, const Json* list
 
 } // namespace
 
-OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs::path& baseDir)
+OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs::path& baseDir,
+                       bool mist)
 {
     const std::string path = "output";
     const Json& j = getObject("", root, path, {"dir", "channels", "compression", "half", "mesh", "preview"});
@@ -44,7 +45,11 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
     // the working directory, so `spindrift run scenes/x.json` writes ./out/x.
     o.dir = find(j, "dir") ? resolvePath(baseDir, getString(path, j, "dir", ""))
                            : resolvePath(fs::current_path(), "out/" + sceneName);
-    o.channels = parseChannels(child(path, "channels"), find(j, "channels"), o.channels);
+    // Mist is asked for by its own section: the default channels carry it; a list the scene
+    // gives is taken as it is.
+    std::vector<std::string> defaults = o.channels;
+    if (mist) defaults.push_back("mist");
+    o.channels = parseChannels(child(path, "channels"), find(j, "channels"), defaults);
     o.compression = getEnum(path, j, "compression", o.compression, kCompressionNames);
     o.half = getBool(path, j, "half", o.half);
     o.mesh = getEnum(path, j, "mesh", o.mesh, kMeshNames);

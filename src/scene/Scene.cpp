@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file Scene.cpp
 /// @brief Scene-file parsing, validation and serialisation (see Scene.h): the top level; each
-/// section has its own file (Domain, Liquid, Colliders, Spray, Output) over the toolkit in SceneJson.h.
+/// section has its own file (Domain, Liquid, Colliders, Spray, Mist, Output) over the toolkit in
+/// SceneJson.h.
 #include "scene/SceneJson.h"
 
 #include <algorithm>
@@ -36,7 +37,8 @@ Scene parseTree(const Json& root, const std::string& baseDir)
 {
     if (!root.is_object()) failValue("", "expected an object", root);
     checkUnknownKeys(root, "", {"name", "domain", "time", "physics", "solver",
-                                "particle_level_set", "liquid", "colliders", "spray", "output"});
+                                "particle_level_set", "liquid", "colliders", "spray", "mist",
+                                "output"});
     Scene scene;
     scene.baseDir = absolutePath(baseDir);
     const fs::path base(scene.baseDir);
@@ -47,6 +49,7 @@ Scene parseTree(const Json& root, const std::string& baseDir)
     scene.solver = parseSolver(root);
     scene.pls = parsePls(root);
     scene.liquid = parseLiquid(root, base);
+    resolveOceans(scene.liquid, scene.domain, scene.physics);
     scene.colliders = parseColliders(find(root, "colliders"), base);
     scene.spray = parseSpray(root, base);
     // Coupled spray is born from removed negative markers: each stands for the liquid a band
@@ -57,7 +60,8 @@ Scene parseTree(const Json& root, const std::string& baseDir)
     if ((scene.spray.oneWay() || scene.spray.twoWay()) && scene.pls.enabled &&
         !(spray && find(*spray, "target_particles_per_cell")))
         scene.spray.targetParticlesPerCell = 0.75 * scene.pls.particlesPerCell;
-    scene.output = parseOutput(root, scene.name, base);
+    scene.mist = parseMist(root);
+    scene.output = parseOutput(root, scene.name, base, scene.mist.enabled);
     return scene;
 }
 
@@ -76,12 +80,13 @@ const std::vector<std::string>& knownChannels()
 {
     static const std::vector<std::string> kChannels{"surface", "vel",   "pressure", "collider",
                                                     "vel_mac", "spray", "bubbles",
-                                                    "sph_density", "foam"};
+                                                    "sph_density", "foam", "mist"};
     return kChannels;
 }
 
 const char* toString(BoundaryType t) { return nameOf(t, kBoundaryNames); }
 const char* toString(ShapeSpec::Type t) { return nameOf(t, kShapeTypeNames); }
+const char* toString(WaveSpec::Type t) { return nameOf(t, kWaveTypeNames); }
 const char* toString(OutputSpec::Mesh m) { return nameOf(m, kMeshNames); }
 const char* toString(SpraySpec::Coupling c) { return nameOf(c, kCouplingNames); }
 
@@ -116,6 +121,8 @@ std::string sceneToJson(const Scene& scene)
     j["liquid"] = liquidToJson(scene.liquid);
     j["colliders"] = collidersToJson(scene.colliders);
     j["spray"] = sprayToJson(scene.spray);
+    // Only when on: a scene without mist reads (and fingerprints its checkpoints) as before.
+    if (scene.mist.enabled) j["mist"] = mistToJson(scene.mist);
     j["output"] = outputToJson(scene.output);
     return j.dump(2);
 }

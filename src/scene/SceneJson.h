@@ -88,7 +88,11 @@ inline constexpr Named<BoundaryType> kBoundaryNames[] = {
 inline constexpr Named<ShapeSpec::Type> kShapeTypeNames[] = {{"box", ShapeSpec::Type::Box},
                                                       {"sphere", ShapeSpec::Type::Sphere},
                                                       {"vdb", ShapeSpec::Type::Vdb},
-                                                      {"mesh", ShapeSpec::Type::Mesh}};
+                                                      {"mesh", ShapeSpec::Type::Mesh},
+                                                      {"ocean", ShapeSpec::Type::Ocean}};
+inline constexpr Named<WaveSpec::Type> kWaveTypeNames[] = {{"solitary", WaveSpec::Type::Solitary},
+                                                    {"linear", WaveSpec::Type::Linear},
+                                                    {"stokes", WaveSpec::Type::Stokes}};
 inline constexpr Named<ShapeSpec::OpenMesh> kOpenMeshNames[] = {
     {"shell", ShapeSpec::OpenMesh::Shell}, {"refuse", ShapeSpec::OpenMesh::Refuse}};
 inline constexpr Named<OutputSpec::Mesh> kMeshNames[] = {
@@ -182,6 +186,8 @@ PhysicsSpec parsePhysics(const Json& root);
 SolverSpec parseSolver(const Json& root);
 PlsSpec parsePls(const Json& root);
 LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir);
+/// Oceans take the domain's floor and extent and gravity's magnitude; checks they fit.
+void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSpec& physics);
 std::vector<ShapeSpec> parseShapes(const std::string& path, const Json* list,
                                    const fs::path& baseDir);
 /// One liquid or collider shape; @a extraKeys are allowed beside the shape's own (the caller
@@ -194,7 +200,11 @@ Json shapeToJson(const ShapeSpec& s);
 std::vector<ShapeSpec> parseColliders(const Json* list, const fs::path& baseDir);
 Json collidersToJson(const std::vector<ShapeSpec>& colliders);
 SpraySpec parseSpray(const Json& root, const fs::path& baseDir);
-OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs::path& baseDir);
+/// Scene section `mist`: off (MistSpec{}) when the object is absent, on by default when present.
+MistSpec parseMist(const Json& root);
+/// @a mist: with mist on, the default channels (no "channels" key) gain "mist".
+OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs::path& baseDir,
+                       bool mist = false);
 
 Json domainToJson(const DomainSpec& d);
 Json timeToJson(const TimeSpec& t);
@@ -204,6 +214,7 @@ Json plsToJson(const PlsSpec& s);
 Json liquidToJson(const LiquidSpec& l);
 Json shapesToJson(const std::vector<ShapeSpec>& shapes);
 Json sprayToJson(const SpraySpec& s);
+Json mistToJson(const MistSpec& m);
 Json outputToJson(const OutputSpec& o);
 
 } // namespace spindrift::scenejson

@@ -54,7 +54,7 @@ private:
     void confineVorticity(SimState& s, float dt) const
     {
         const float dx = float(s.voxelSize());
-        BoolTree::Ptr liquid = liquidCells(*s.surface, s.cells);
+        BoolTree::Ptr liquid = simulatedLiquidCells(s);
         if (liquid->empty()) return;
         BoolTree region(*liquid);
         tools::dilateActiveValues(region, 2, tools::NN_FACE_EDGE_VERTEX, tools::IGNORE_TILES);

@@ -1,0 +1,144 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "core/Ocean.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace spindrift {
+
+namespace {
+
+/// tanh(kh) is 1 to double precision beyond kh = 20; capping kh there keeps cosh/sinh finite
+/// in deep water without changing any value.
+constexpr double kDeep = 20.0;
+
+double sech2(double x) { const double c = std::cosh(std::min(std::abs(x), 350.0)); return 1.0 / (c * c); }
+
+} // namespace
+
+OceanField::OceanField(const OceanSpec& spec) : mSpec(spec), mDepth(spec.level - spec.floor)
+{
+    const double g = spec.gravity, h = mDepth;
+    for (const WaveSpec& ws : spec.waves) {
+        Wave w{ws, 1, 0, 0, 0, 0};
+        const double n = std::hypot(ws.direction[0], ws.direction[2]);
+        if (n > 0) { w.dirX = ws.direction[0] / n; w.dirZ = ws.direction[2] / n; }
+        if (ws.type == WaveSpec::Type::Solitary) {
+            w.k = std::sqrt(3.0 * ws.height / (4.0 * h * h * h));
+            w.c = std::sqrt(g * (h + ws.height));
+        } else {
+            w.k = 2.0 * M_PI / ws.wavelength;
+            w.omega = std::sqrt(g * w.k * std::tanh(std::min(w.k * h, kDeep)));
+            w.c = w.omega / w.k;
+        }
+        mWaves.push_back(w);
+    }
+}
+
+double OceanField::celerity(std::size_t i) const { return mWaves.at(i).c; }
+
+double OceanField::elevation(double x, double z, double t) const
+{
+    double eta = 0;
+    for (const Wave& w : mWaves) {
+        const double s = along(w, x, z);
+        if (w.spec.type == WaveSpec::Type::Solitary) {
+            eta += w.spec.height * sech2(w.k * (s - w.spec.x0 - w.c * t));
+            continue;
+        }
+        const double a = 0.5 * w.spec.height, theta = w.k * s - w.omega * t + w.spec.phase;
+        eta += a * std::cos(theta);
+        if (w.spec.type == WaveSpec::Type::Stokes) {
+            const double kh = std::min(w.k * mDepth, kDeep), sh = std::sinh(kh);
+            eta += w.k * a * a / 4.0 * std::cosh(kh) * (2.0 + std::cosh(2 * kh)) / (sh * sh * sh) *
+                   std::cos(2 * theta);
+        }
+    }
+    return eta;
+}
+
+std::array<double, 2> OceanField::slope(double x, double z, double t) const
+{
+    double along_ = 0;
+    std::array<double, 2> g{0, 0};
+    for (const Wave& w : mWaves) {
+        const double s = along(w, x, z);
+        if (w.spec.type == WaveSpec::Type::Solitary) {
+            const double arg = w.k * (s - w.spec.x0 - w.c * t);
+            along_ = -2.0 * w.k * w.spec.height * sech2(arg) * std::tanh(arg);
+        } else {
+            const double a = 0.5 * w.spec.height, theta = w.k * s - w.omega * t + w.spec.phase;
+            along_ = -a * w.k * std::sin(theta);
+            if (w.spec.type == WaveSpec::Type::Stokes) {
+                const double kh = std::min(w.k * mDepth, kDeep), sh = std::sinh(kh);
+                along_ -= w.k * a * a / 4.0 * std::cosh(kh) * (2.0 + std::cosh(2 * kh)) /
+                          (sh * sh * sh) * 2 * w.k * std::sin(2 * theta);
+            }
+        }
+        g[0] += along_ * w.dirX;
+        g[1] += along_ * w.dirZ;
+    }
+    return g;
+}
+
+Vec3 OceanField::velocity(const Vec3& p, double t) const
+{
+    Vec3 u{0, 0, 0};
+    const double h = mDepth;
+    for (const Wave& w : mWaves) {
+        const double s = along(w, p[0], p[2]);
+        double horizontal = 0, vertical = 0;
+        if (w.spec.type == WaveSpec::Type::Solitary) {
+            // Long-wave (depth-uniform) velocity: the mass flux u (h + eta) = c eta of a wave of
+            // permanent form, w from continuity, linear from 0 at the floor to the kinematic
+            // surface value.
+            const double arg = w.k * (s - w.spec.x0 - w.c * t);
+            const double eta = w.spec.height * sech2(arg);
+            const double dEta = -2.0 * w.k * eta * std::tanh(arg);
+            const double height = std::max(0.0, p[1] - mSpec.floor);
+            horizontal = w.c * eta / (h + eta);
+            vertical = -height * w.c * h * dEta / ((h + eta) * (h + eta));
+        } else {
+            // Airy (and second-order Stokes) velocity with Z the height above the floor; in deep
+            // water the floor is taken at kh = 20 (same values, finite hyperbolics).
+            const double a = 0.5 * w.spec.height, theta = w.k * s - w.omega * t + w.spec.phase;
+            const double kh = std::min(w.k * h, kDeep);
+            const double zr = std::max(0.0, kh + w.k * (p[1] - mSpec.level)); // k Z
+            const double sh = std::sinh(kh);
+            horizontal = a * w.omega * std::cosh(zr) / sh * std::cos(theta);
+            vertical = a * w.omega * std::sinh(zr) / sh * std::sin(theta);
+            if (w.spec.type == WaveSpec::Type::Stokes) {
+                const double s4 = sh * sh * sh * sh;
+                horizontal += 0.75 * a * a * w.omega * w.k * std::cosh(2 * zr) / s4 * std::cos(2 * theta);
+                vertical += 0.75 * a * a * w.omega * w.k * std::sinh(2 * zr) / s4 * std::sin(2 * theta);
+            }
+        }
+        u[0] += horizontal * w.dirX;
+        u[1] += vertical;
+        u[2] += horizontal * w.dirZ;
+    }
+    return u;
+}
+
+double OceanField::surfaceDistance(const Vec3& p, double t) const
+{
+    const auto g = slope(p[0], p[2], t);
+    return (p[1] - mSpec.level - elevation(p[0], p[2], t)) / std::sqrt(1 + g[0] * g[0] + g[1] * g[1]);
+}
+
+double OceanField::maxElevation() const
+{
+    double m = 0;
+    for (const Wave& w : mWaves) {
+        if (w.spec.type == WaveSpec::Type::Solitary) { m += w.spec.height; continue; }
+        const double a = 0.5 * w.spec.height;
+        m += a;
+        if (w.spec.type == WaveSpec::Type::Stokes) {
+            const double kh = std::min(w.k * mDepth, kDeep), sh = std::sinh(kh);
+            m += w.k * a * a / 4.0 * std::cosh(kh) * (2.0 + std::cosh(2 * kh)) / (sh * sh * sh);
+        }
+    }
+    return m;
+}
+
+} // namespace spindrift

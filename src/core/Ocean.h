@@ -1,0 +1,46 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file Ocean.h
+/// @brief The analytic sea of an `ocean` shape: still level plus waves, their surface elevation
+/// and the velocity under it. Free of OpenVDB (cheap to include, testable on its own).
+#pragma once
+
+#include <spindrift/Scene.h>
+
+namespace spindrift {
+
+class OceanField {
+public:
+    explicit OceanField(const OceanSpec& spec);
+
+    double depth() const { return mDepth; }   ///< still-water depth h = level - floor (m)
+    /// Surface elevation above the still level at horizontal position (x, z), time t.
+    double elevation(double x, double z, double t = 0) const;
+    /// d(eta)/dx, d(eta)/dz.
+    std::array<double, 2> slope(double x, double z, double t = 0) const;
+    /// Velocity of the waves at world @a p (m/s); evaluated above the surface too (extrapolation
+    /// band), from the same formulas.
+    Vec3 velocity(const Vec3& p, double t = 0) const;
+    /// Signed distance to the sea surface (negative below), to first order in the slope:
+    /// (y - level - eta) / sqrt(1 + |grad eta|^2).
+    double surfaceDistance(const Vec3& p, double t = 0) const;
+    /// An upper bound of eta over all (x, z).
+    double maxElevation() const;
+    /// Crest speed of wave @a i: sqrt(g (h + H)) for a solitary wave, the linear phase speed
+    /// omega / k otherwise.
+    double celerity(std::size_t i) const;
+
+private:
+    struct Wave {
+        WaveSpec spec;
+        double dirX, dirZ;  ///< unit horizontal direction
+        double k;           ///< solitary: K; periodic: wavenumber 2 pi / L
+        double c;           ///< crest speed
+        double omega;       ///< periodic: angular frequency
+    };
+    double along(const Wave& w, double x, double z) const { return w.dirX * x + w.dirZ * z; }
+    OceanSpec mSpec;
+    double mDepth;
+    std::vector<Wave> mWaves;
+};
+
+} // namespace spindrift
