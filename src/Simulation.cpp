@@ -53,7 +53,7 @@ Simulation::Simulation(const Scene& scene) : Simulation(scene, makeInitialState(
 Simulation::Simulation(const Scene& scene, SimState state)
     : mScene(scene), mState(std::move(state))
 {
-    if (!mState.activeBand) updateActiveBand(mState, mScene);  // a resumed state has none yet
+    mState.reservoirTop = reservoirTopRow(mScene);  // from the scene (a checkpoint holds none)
     buildStages();
 }
 
@@ -75,7 +75,7 @@ void Simulation::buildStages()
         if (mScene.pls.enabled) mStages.push_back(makeCorrectLevelSetStage(mScene));
         if (!mScene.liquid.sources.empty()) mStages.push_back(makeLiquidSourcesStage(mScene));
         if (!mScene.liquid.sinks.empty()) mStages.push_back(makeLiquidSinksStage(mScene));
-        if (mScene.liquid.activeDepth > 0) mStages.push_back(makeActiveBandStage(mScene));
+        if (mState.reservoirTop > 0) mStages.push_back(makeReservoirStage(mScene));
         const auto& g = mScene.physics.gravity;
         if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
             mStages.push_back(makeForcesStage(mScene));

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 using namespace spindrift;
 using namespace spindrift::test;
@@ -202,7 +203,7 @@ TEST(ActiveDepth, StillSeaStaysStillAndKeepsItsLevel)
     Simulation sim(scene);
     for (int f = 0; f < 24; ++f) sim.advanceFrame();
     const SimState& s = sim.state();
-    ASSERT_TRUE(s.activeBand);
+    ASSERT_GT(s.reservoirTop, 0);
     double worstLevel = 0, fastest = 0;
     for (int i = 0; i < s.cells.x(); i += 3)
         worstLevel = std::max(worstLevel, std::abs(surfaceHeight(s, i, 3) - level));
@@ -227,18 +228,22 @@ TEST(ActiveDepth, CostFollowsTheSurfaceAreaNotTheDepth)
     auto cost = [](double width, double level, double activeDepth) {
         Simulation sim(parseScene(stillSea(width, level, activeDepth), "/"));
         const FrameStats st = sim.advanceFrame();
-        return std::pair<double, double>(double(st.pressureUnknowns), double(st.velocityVoxels));
+        return std::tuple<double, double, double>(double(st.pressureUnknowns),
+                                                  double(st.velocityVoxels), double(st.liquidVoxels));
     };
     const auto shallow = cost(0.4, 0.5, 0.1), deep = cost(0.4, 2.0, 0.1), wide = cost(0.8, 0.5, 0.1);
     const auto deepFull = cost(0.4, 2.0, 0.0), shallowFull = cost(0.4, 0.5, 0.0);
     std::printf("active depth 0.1 m: unknowns %.0f (0.5 m deep), %.0f (2 m deep), %.0f (twice "
                 "the area); whole depth %.0f and %.0f\n",
-                shallow.first, deep.first, wide.first, shallowFull.first, deepFull.first);
-    EXPECT_NEAR(deep.first, shallow.first, 0.1 * shallow.first);
-    EXPECT_NEAR(deep.second, shallow.second, 0.1 * shallow.second);
-    EXPECT_NEAR(wide.first, 2 * shallow.first, 0.1 * 2 * shallow.first);
+                std::get<0>(shallow), std::get<0>(deep), std::get<0>(wide),
+                std::get<0>(shallowFull), std::get<0>(deepFull));
+    // Pressure unknowns, velocity faces and level-set voxels: the same at both depths.
+    EXPECT_NEAR(std::get<0>(deep), std::get<0>(shallow), 0.1 * std::get<0>(shallow));
+    EXPECT_NEAR(std::get<1>(deep), std::get<1>(shallow), 0.1 * std::get<1>(shallow));
+    EXPECT_NEAR(std::get<2>(deep), std::get<2>(shallow), 0.1 * std::get<2>(shallow));
+    EXPECT_NEAR(std::get<0>(wide), 2 * std::get<0>(shallow), 0.1 * 2 * std::get<0>(shallow));
     // Without the option the cost follows the depth (a 4x deeper sea, about 4x the unknowns).
-    EXPECT_GT(deepFull.first, 3.5 * shallowFull.first);
+    EXPECT_GT(std::get<0>(deepFull), 3.5 * std::get<0>(shallowFull));
 }
 
 TEST(OceanScene, BadOceansAreRefusedNamingTheField)
@@ -269,6 +274,13 @@ TEST(OceanScene, BadOceansAreRefusedNamingTheField)
               std::string::npos);
     EXPECT_NE(error(base + R"({ "type": "ocean", "level": 0.5 } ], "active_depth": -1 } })")
                   .find("liquid.active_depth"),
+              std::string::npos);
+    EXPECT_NE(error(base + R"({ "type": "box", "min": [0,0,0], "max": [1,0.5,0.2] } ],
+        "active_depth": 0.2 } })").find("liquid.active_depth: needs an ocean"),
+              std::string::npos);
+    EXPECT_NE(error(base + R"({ "type": "ocean", "level": 0.5, "waves": [
+        { "type": "linear", "height": 0.2, "wavelength": 2 } ] } ], "active_depth": 0.15 } })")
+                  .find("liquid.active_depth: must exceed the deepest trough"),
               std::string::npos);
     EXPECT_EQ(error(base + R"({ "type": "ocean", "level": 0.5, "waves": [
         { "type": "solitary", "height": 0.1, "x0": 1, "direction": [-1, 0, 0] } ] } ],

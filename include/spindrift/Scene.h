@@ -156,9 +156,9 @@ struct LiquidSpec {
     std::vector<LiquidSourceSpec> sources;
     std::vector<LiquidSourceSpec> sinks; ///< liquid inside them is removed while active
     VolumeControlSpec volumeControl;
-    /// Deep water (m): only liquid within this distance of the surface is simulated; the water
-    /// below is a still reservoir (zero velocity, hydrostatic pressure) that the band sees as a
-    /// floor. 0: the whole depth.
+    /// Deep water (m): only the band this deep under an ocean's still level is simulated; the
+    /// water below is a still reservoir (zero velocity, hydrostatic pressure) that the band sees
+    /// as its floor. Needs an ocean in `initial`. 0: the whole depth.
     double activeDepth = 0;
 };
 

@@ -52,9 +52,9 @@ struct SimState {
     /// `velocity`; null without mist.
     openvdb::Vec3fGrid::Ptr air;
     double mistCarry = 0;                 ///< mist particles owed to the next substep
-    /// liquid.active_depth: the liquid cells simulated (within the depth of the surface); the
-    /// liquid below is the still reservoir. Null: the whole liquid.
-    openvdb::BoolTree::Ptr activeBand;
+    /// liquid.active_depth: cells of rows j < reservoirTop are the still reservoir under the
+    /// simulated band (0: none); see stages/Reservoir.cpp.
+    int reservoirTop = 0;
     std::vector<int64_t> sprayPending;    ///< one-way: ids removed as spray this frame
     SphFields sph;                        ///< diffuse SPH grids (null without SPH)
     std::vector<double> sourceCarry;      ///< SPH sources: fraction of a particle owed

@@ -72,6 +72,21 @@ Scene liquidCube(int cells, const char* preconditioner)
     return parseScene(text, "/");
 }
 
+/// A 1 x 1 m patch of sea @a depth deep under two linear waves (2.5 cm cells), simulated whole or
+/// only @a activeDepth under its level.
+Scene seaPatch(double depth, double activeDepth)
+{
+    char text[1400];
+    std::snprintf(text, sizeof(text), R"({ "name": "bench_sea",
+        "domain": { "min": [0,0,0], "max": [1,%.17g,1], "voxel_size": 0.025 },
+        "time": { "fps": 24, "frames": 1 },
+        "liquid": { "initial": [ { "type": "ocean", "level": %.17g, "waves": [
+            { "type": "linear", "height": 0.03, "wavelength": 0.5, "direction": [1, 0, 0.4] } ] } ],
+            "active_depth": %.17g } })",
+                  depth + 0.2, depth, activeDepth);
+    return parseScene(text, "/");
+}
+
 struct DamResult {
     double secondsPerFrame = 0, stateMB = 0;
     uint64_t liquidVoxels = 0;
@@ -395,6 +410,29 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
         }
     }
     std::fprintf(out, "\n");
+    {
+        // Deep water: what one frame of a sea patch costs against its depth, whole and with
+        // liquid.active_depth (a band of 0.25 m, half the wavelength, under the level).
+        std::fprintf(out, "## Deep water: a 1 x 1 m patch of sea (2.5 cm cells, 0.5 m waves), one "
+                          "frame, per m^2 of surface\n\n"
+                          "| depth m | active_depth m | level-set voxels / m^2 | velocity faces / m^2 "
+                          "| pressure unknowns / m^2 | s/frame | state MB |\n"
+                          "|---|---|---|---|---|---|---|\n");
+        std::vector<double> depths{0.5, 1.0, 2.0};
+        if (!options.quick) depths.push_back(4.0);
+        for (double active : {0.0, 0.25})
+            for (double depth : depths) {
+                Simulation sim(seaPatch(depth, active));
+                const FrameStats st = sim.advanceFrame();
+                std::fprintf(out, "| %.1f | %s | %llu | %llu | %llu | %.3f | %.0f |\n", depth,
+                             active > 0 ? "0.25" : "whole", (unsigned long long)st.liquidVoxels,
+                             (unsigned long long)st.velocityVoxels,
+                             (unsigned long long)st.pressureUnknowns, st.wallSeconds,
+                             stateMemoryMB(sim.state()));
+                std::fflush(out);
+            }
+        std::fprintf(out, "\n");
+    }
     {
         // Diffuse SPH last: its blocks are the run's largest allocations, and a child process
         // spawned after them would report the parent's peak memory as its own.

@@ -128,7 +128,7 @@ std::string sprayCompanion(const std::string& frameVdb)
 
 // ---------------------------------------------------------------- frame contents
 
-enum class PointKind { Bubble, Foam, Spray };
+enum class PointKind { Bubble, Foam, Spray, Mist };
 
 struct Splat {
     Vec3d position;
@@ -202,6 +202,7 @@ Frame readFrameGrids(const std::string& path, bool withPoints)
         readPoints(file, "bubbles", PointKind::Bubble, f.points);
         readPoints(file, "foam", PointKind::Foam, f.points);
         readPoints(file, "spray", PointKind::Spray, f.points);
+        readPoints(file, "mist", PointKind::Mist, f.points);
     }
     file.close();
     const std::string spray = withPoints ? sprayCompanion(path) : "";
@@ -387,6 +388,7 @@ Rgb pointColour(PointKind k)
     case PointKind::Spray: return Rgb(0.98, 0.98, 0.98);
     case PointKind::Foam: return Rgb(0.96, 0.90, 0.62);
     case PointKind::Bubble: return Rgb(0.22, 0.27, 0.36);
+    case PointKind::Mist: return Rgb(0.93, 0.95, 0.97);
     }
     return Rgb(1.0);
 }
@@ -472,6 +474,14 @@ Image renderView(const Frame& frame, const View& view, const Floor& floor)
                 if (dx * dx + dy * dy > r * r) continue;
                 double& z = depth[size_t(py) * size_t(W) + size_t(px)];
                 if (dist > z + bias) continue;
+                if (s.kind == PointKind::Mist) {
+                    // Mist is a haze: a third of each droplet's colour over what is behind it,
+                    // and it hides nothing (no depth written).
+                    uint8_t* q = image.at(px, py);
+                    const Rgb behind(q[0] / 255.0, q[1] / 255.0, q[2] / 255.0);
+                    putPixel(image, px, py, behind + (c - behind) / 3.0);
+                    continue;
+                }
                 z = std::min(z, dist);
                 putPixel(image, px, py, c);
             }

@@ -36,7 +36,6 @@ public:
         for (int i = 0; i < 6; ++i) mWall[i] = scene.domain.boundary[i] == BoundaryType::Wall;
         if (s.collider) mSolid = std::make_unique<Acc>(s.collider->tree());
         if (s.colliderVelocity) mSolidVel = std::make_unique<VelAcc>(s.colliderVelocity->tree());
-        if (s.activeBand) mBand = std::make_unique<BandAcc>(*s.activeBand);
     }
 
     float phi(const openvdb::Coord& ijk) { return mPhi.getValue(ijk); }
@@ -59,11 +58,11 @@ public:
     {
         return !mState.inDomain(ijk) && !isWall(ijk);
     }
-    /// liquid.active_depth: liquid below the simulated band. The band sees it as a still floor
-    /// (zero velocity); it is neither liquid nor air to any solve.
-    bool isReservoir(const openvdb::Coord& ijk)
+    /// liquid.active_depth: the still reservoir under the simulated band. The band sees it as a
+    /// floor (zero velocity); it is neither liquid nor air to any solve.
+    bool isReservoir(const openvdb::Coord& ijk) const
     {
-        return mBand && mState.inDomain(ijk) && mPhi.getValue(ijk) < 0 && !mBand->isValueOn(ijk);
+        return ijk.y() < mState.reservoirTop && mState.inDomain(ijk);
     }
     bool isSolidCell(const openvdb::Coord& ijk)
     {
@@ -72,7 +71,7 @@ public:
     bool isLiquid(const openvdb::Coord& ijk)
     {
         return mState.inDomain(ijk) && mPhi.getValue(ijk) < mLiquidBelow &&
-               !(mSolid && mSolid->getValue(ijk) < 0) && !(mBand && !mBand->isValueOn(ijk));
+               !(mSolid && mSolid->getValue(ijk) < 0) && !isReservoir(ijk);
     }
     /// The face on the negative @a axis side of cell @a ijk (between ijk - e_axis and ijk).
     bool isSolidFace(const openvdb::Coord& ijk, int axis)
@@ -80,7 +79,7 @@ public:
         openvdb::Coord lo = ijk;
         lo[axis] -= 1;
         if (isWall(ijk) || isWall(lo)) return true;
-        if (mBand && (isReservoir(ijk) || isReservoir(lo))) return true;
+        if (isReservoir(ijk) || isReservoir(lo)) return true;
         if (!mSolid) return false;
         const float a = mSolid->getValue(lo), b = mSolid->getValue(ijk);
         if (a < 0 || b < 0) return true;
@@ -101,19 +100,17 @@ public:
         openvdb::Coord lo = ijk;
         lo[axis] -= 1;
         if (isWall(ijk) || isWall(lo)) return 0.0f;
-        if (mBand && (isReservoir(ijk) || isReservoir(lo))) return 0.0f;
+        if (isReservoir(ijk) || isReservoir(lo)) return 0.0f;
         return mSolidVel->getValue(ijk)[axis];
     }
 
 private:
     using Acc = openvdb::tree::ValueAccessor<const openvdb::FloatTree>;
     using VelAcc = openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>;
-    using BandAcc = openvdb::tree::ValueAccessor<const openvdb::BoolTree>;
     const SimState& mState;
     Acc mPhi;
     std::unique_ptr<Acc> mSolid;
     std::unique_ptr<VelAcc> mSolidVel;
-    std::unique_ptr<BandAcc> mBand;  ///< liquid.active_depth: the simulated liquid cells
     bool mWall[6];
     float mDx;
     float mLiquidBelow;  ///< phi below which a cell is liquid (-kMinTheta dx)

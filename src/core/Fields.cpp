@@ -7,11 +7,13 @@
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <optional>
 
 namespace spindrift {
@@ -47,44 +49,68 @@ BoolTree::Ptr liquidCells(const FloatGrid& surface, const Coord& cells, float is
     return mask;
 }
 
-BoolTree::Ptr activeLiquidBand(const FloatGrid& surface, const Coord& cells, int depthCells)
-{
-    // Seed: the liquid's surface layer (-1.5 dx <= phi < 0: every column under a surface with
-    // |grad phi| ~ 1 has one), grown inward by the depth.
-    const FloatTree& phi = surface.tree();
-    const float seedDepth = float(-1.5 * surface.voxelSize()[0]);
-    auto band = std::make_shared<BoolTree>(phi, false, TopologyCopy());
-    band->voxelizeActiveTiles();
-    tree::LeafManager<BoolTree> leaves(*band);
-    leaves.foreach([&](BoolTree::LeafNodeType& leaf, size_t) {
-        const FloatTree::LeafNodeType* p = phi.probeConstLeaf(leaf.origin());
-        for (auto it = leaf.beginValueOn(); it; ++it)
-            if (!p || !(p->getValue(it.pos()) < 0 && p->getValue(it.pos()) >= seedDepth))
-                it.setValueOff();
-    });
-    tools::pruneInactive(*band);
-    if (depthCells > 1)
-        tools::dilateActiveValues(*band, depthCells - 1, tools::NN_FACE_EDGE_VERTEX,
-                                  tools::IGNORE_TILES);
-    band->topologyIntersection(*interiorMask(surface, cells, 0.0f));
-    band->voxelizeActiveTiles();
-    return band;
-}
-
 BoolTree::Ptr simulatedLiquidCells(const SimState& s, float iso)
 {
-    if (!s.activeBand) return liquidCells(*s.surface, s.cells, iso);
-    auto mask = std::make_shared<BoolTree>(*s.activeBand);
-    if (iso < 0) {
-        tree::LeafManager<BoolTree> leaves(*mask);
-        leaves.foreach([&](BoolTree::LeafNodeType& leaf, size_t) {
-            tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
-            for (auto it = leaf.beginValueOn(); it; ++it)
-                if (!(phi.getValue(it.getCoord()) < iso)) it.setValueOff();
-        });
-        tools::pruneInactive(*mask);
-    }
+    if (s.reservoirTop <= 0) return liquidCells(*s.surface, s.cells, iso);
+    BoolTree::Ptr mask = interiorMask(*s.surface, s.cells, iso);
+    clipSparse(*mask, CoordBBox(Coord(0, s.reservoirTop, 0), s.cells - Coord(1)));
+    mask->voxelizeActiveTiles();
     return mask;
+}
+
+int reservoirTopRow(const Scene& scene)
+{
+    if (!(scene.liquid.activeDepth > 0)) return 0;
+    const DomainSpec& d = scene.domain;
+    double top = std::numeric_limits<double>::infinity();
+    for (const ShapeSpec& shape : scene.liquid.initial)
+        if (shape.type == ShapeSpec::Type::Ocean)
+            top = std::min(top, shape.ocean.level - scene.liquid.activeDepth);
+    if (std::isinf(top)) return 0;
+    return std::max(0, int(std::lround((top - d.min[1]) / d.voxelSize)));
+}
+
+double reservoirBottomFace(const Scene& scene, int reservoirTop)
+{
+    return scene.domain.min[1] + (reservoirTop - kLevelSetHalfWidth - 1) * scene.domain.voxelSize;
+}
+
+void imposeReservoir(SimState& s, const Scene& scene)
+{
+    const int top = s.reservoirTop;
+    if (top <= 0) return;
+    const double dx = s.voxelSize(), face = reservoirBottomFace(scene, top);
+    const float background = s.surface->background();
+    FloatTree& tree = s.surface->tree();
+    std::vector<FloatTree::LeafNodeType*> leaves;
+    for (auto leaf = tree.beginLeaf(); leaf; ++leaf)
+        if (leaf->origin().y() < top) leaves.push_back(&*leaf);
+    tbb::parallel_for(size_t(0), leaves.size(), [&](size_t n) {
+        FloatTree::LeafNodeType& leaf = *leaves[n];
+        for (Index i = 0; i < FloatTree::LeafNodeType::SIZE; ++i) {
+            const Coord c = leaf.offsetToGlobalCoord(i);
+            if (c.y() >= top) continue;
+            const float v = float(face - (scene.domain.min[1] + (c.y() + 0.5) * dx));
+            if (std::abs(v) < background) leaf.setValueOn(i, v);
+            else leaf.setValueOff(i, v < 0 ? -background : background);
+        }
+    });
+    // Markers that drifted into the reservoir would only correct the face we hold.
+    ParticleSet& p = s.particles;
+    const float below = float(scene.domain.min[1] + top * dx);
+    std::vector<uint8_t> keep(p.size(), 1);
+    const size_t removed = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, p.size()), size_t(0),
+        [&](const tbb::blocked_range<size_t>& r, size_t n) {
+            for (size_t i = r.begin(); i != r.end(); ++i)
+                if (isMarker(p.kind[i]) && p.position[i].y() < below) { keep[i] = 0; ++n; }
+            return n;
+        },
+        std::plus<size_t>());
+    if (removed) {
+        p.compact(keep);
+        p.sortByLeaf(*s.xform);
+    }
 }
 
 void fitVelocityTopology(SimState& state, int bandCells)

@@ -19,19 +19,20 @@ openvdb::Vec3fGrid::Ptr makeVelocityGrid(const openvdb::math::Transform& xform);
 openvdb::BoolTree::Ptr liquidCells(const openvdb::FloatGrid& surface, const openvdb::Coord& cells,
                                    float iso = 0.0f);
 
-/// The liquid cells the solver simulates: liquidCells, or with liquid.active_depth only those of
-/// the active band (SimState::activeBand), so the still reservoir below costs nothing.
+/// The liquid cells the solver simulates: liquidCells above the still reservoir of
+/// liquid.active_depth (rows j >= SimState::reservoirTop).
 openvdb::BoolTree::Ptr simulatedLiquidCells(const SimState& s, float iso = 0.0f);
 
-/// Liquid cells of the domain within @a depthCells cells of the surface (the surface layer grown
-/// inward in max-norm, so at least that distance, at most 1.5 cells more): the active band of
-/// liquid.active_depth. Costs the band's
-/// cells times the depth, never the liquid's volume.
-openvdb::BoolTree::Ptr activeLiquidBand(const openvdb::FloatGrid& surface, const openvdb::Coord& cells,
-                                        int depthCells);
+/// liquid.active_depth: the first simulated row (cells j below it are the reservoir; 0: none).
+int reservoirTopRow(const Scene& scene);
 
-/// Recompute SimState::activeBand from the surface (no-op without liquid.active_depth).
-void updateActiveBand(SimState& s, const Scene& scene);
+/// World y of the simulated slab's bottom face, (kLevelSetHalfWidth + 1) cells under the
+/// reservoir's top row, so its whole band lies in the reservoir.
+double reservoirBottomFace(const Scene& scene, int reservoirTop);
+
+/// Hold the reservoir as it is: phi in its rows is the slab's bottom face again, and no markers
+/// live there (a no-op without a reservoir).
+void imposeReservoir(SimState& s, const Scene& scene);
 
 /// Make the velocity grid's active voxels the liquid cells dilated by @a bandCells, clipped to
 /// the domain plus its + faces. New voxels start at zero; voxels that leave are dropped.

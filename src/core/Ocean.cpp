@@ -126,6 +126,14 @@ double OceanField::surfaceDistance(const Vec3& p, double t) const
     return (p[1] - mSpec.level - elevation(p[0], p[2], t)) / std::sqrt(1 + g[0] * g[0] + g[1] * g[1]);
 }
 
+double OceanField::minElevation() const
+{
+    double m = 0;
+    for (const Wave& w : mWaves)
+        if (w.spec.type != WaveSpec::Type::Solitary) m -= 0.5 * w.spec.height;  // Stokes: -a + b
+    return m;
+}
+
 double OceanField::maxElevation() const
 {
     double m = 0;

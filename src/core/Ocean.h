@@ -25,6 +25,8 @@ public:
     double surfaceDistance(const Vec3& p, double t = 0) const;
     /// An upper bound of eta over all (x, z).
     double maxElevation() const;
+    /// A lower bound of eta over all (x, z): the deepest trough the waves can add up to.
+    double minElevation() const;
     /// Crest speed of wave @a i: sqrt(g (h + H)) for a solitary wave, the linear phase speed
     /// omega / k otherwise.
     double celerity(std::size_t i) const;

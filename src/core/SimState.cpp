@@ -86,12 +86,18 @@ SimState makeInitialState(const Scene& scene)
                     shape.max[a] = d.max[a] + pad;
         }
     }
+    // liquid.active_depth: the ocean is simulated as a slab whose bottom face lies in the rows of
+    // the still reservoir (stages/Reservoir.cpp).
+    s.reservoirTop = reservoirTopRow(scene);
+    if (s.reservoirTop > 0)
+        for (ShapeSpec& shape : liquid)
+            if (shape.type == ShapeSpec::Type::Ocean)
+                shape.min[1] = reservoirBottomFace(scene, s.reservoirTop);
     s.surface = unionOfShapes(liquid, *s.xform, kLevelSetHalfWidth, &clip);
     outsideBeyond(s.surface->tree(), s.cellBox());
     s.surface->setName("surface");
     placeColliders(scene, s, 0.0);
 
-    updateActiveBand(s, scene);
     s.velocity = makeVelocityGrid(*s.xform);
     fitVelocityTopology(s, extrapolationCells(scene));
     for (const ShapeSpec& shape : scene.liquid.initial)
@@ -117,6 +123,7 @@ SimState makeInitialState(const Scene& scene)
         seedMarkers(*s.surface, s.cellBox(), s.particles,
                     PlsSettings::fromScene(scene), /*seed=*/0, s.collider.get());
         s.particles.sortByLeaf(*s.xform);
+        imposeReservoir(s, scene);
     }
     if (scene.spray.oneWay()) {
         // One-way spray is its own set, apart from the level set's markers.

@@ -3,6 +3,8 @@
 /// @brief Scene sections `liquid`, `colliders` and `particle_level_set`, and the shapes they list.
 #include "scene/SceneJson.h"
 
+#include "core/Ocean.h"
+
 #include <cmath>
 
 #include <algorithm>
@@ -247,6 +249,11 @@ LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir)
 void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSpec& physics)
 {
     const auto& g = physics.gravity;
+    if (liquid.activeDepth > 0 &&
+        std::none_of(liquid.initial.begin(), liquid.initial.end(),
+                     [](const ShapeSpec& s) { return s.type == ShapeSpec::Type::Ocean; }))
+        fail("liquid.active_depth", "needs an ocean in liquid.initial (the band lies under its "
+                                    "still level)");
     for (ShapeSpec& s : liquid.initial) {
         if (s.type != ShapeSpec::Type::Ocean) continue;
         OceanSpec& o = s.ocean;
@@ -269,6 +276,14 @@ void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSp
             if (w.type != WaveSpec::Type::Solitary && w.height > w.wavelength / 7)
                 fail(child(wp, "height"), "must be at most wavelength / 7 (the steepest "
                                           "Stokes wave)");
+        }
+        if (liquid.activeDepth > 0) {
+            // The band must hold the troughs, with two cells to spare above its floor.
+            const double trough = o.level + OceanField(o).minElevation();
+            if (!(trough - (o.level - liquid.activeDepth) >= 2 * domain.voxelSize))
+                fail("liquid.active_depth", "must exceed the deepest trough (" +
+                                                formatNumber(o.level - trough) +
+                                                " m under the level) by two cells");
         }
         // The sea spans the domain horizontally and rises from the floor; the clip to the domain
         // (and the extension through walls) treats it as this box.

@@ -47,8 +47,8 @@ std::unique_ptr<Stage> makeLiquidSourcesStage(const Scene& scene);
 std::unique_ptr<Stage> makeLiquidSinksStage(const Scene& scene);
 /// Surfaced bubbles riding the surface (stages/Foam.cpp).
 std::unique_ptr<Stage> makeFoamStage(const Scene& scene);
-/// liquid.active_depth: the band of liquid simulated under the surface (stages/ActiveBand.cpp).
-std::unique_ptr<Stage> makeActiveBandStage(const Scene& scene);
+/// liquid.active_depth: the still reservoir under the simulated band (stages/Reservoir.cpp).
+std::unique_ptr<Stage> makeReservoirStage(const Scene& scene);
 /// Mist: the secondary air simulation and its particles (stages/Mist.cpp, mist/AirSim.cpp).
 std::unique_ptr<Stage> makeMistStage(const Scene& scene);
 
