@@ -42,9 +42,11 @@ double stateMemoryMB(const SimState& s)
                               static_cast<const GridBase*>(s.sph.rasterised.get()),
                               static_cast<const GridBase*>(s.sph.spread.get()),
                               static_cast<const GridBase*>(s.sph.velocity.get()),
-                              static_cast<const GridBase*>(s.sph.pressure.get())})
+                              static_cast<const GridBase*>(s.sph.pressure.get()),
+                              static_cast<const GridBase*>(s.air.get())})
         if (g) bytes += double(g->memUsage());
-    bytes += double(s.particles.memoryBytes());
+    for (const ParticleSet* p : {&s.particles, &s.spray, &s.foam, &s.mist})
+        bytes += double(p->memoryBytes());
     return bytes / 1048576.0;
 }
 
@@ -236,6 +238,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
                             mState.particles.count(ParticleKind::Positive);
     stats.sprayParticles = mOneWay ? mState.spray.size() : mState.particles.count(ParticleKind::Spray);
     stats.foamParticles = mState.foam.size();
+    stats.mistParticles = mState.mist.size();
     stats.bubbleParticles = mState.particles.count(ParticleKind::Bubble);
     if (mScene.spray.enabled()) {
         const double dx = mState.voxelSize();

@@ -229,6 +229,20 @@ TEST(Cli, RunWritesCacheAndSaysWhere)
     EXPECT_NE(out.find("frame 2/2"), std::string::npos) << out;  // log lines off a terminal
 }
 
+TEST(Cli, ResolutionScaleHalvesTheVoxelSize)
+{
+    TempDir dir("cli");
+    const std::string scene = dir.write("tiny.json", tinyScene("tiny", 1));
+    std::string out;
+    ASSERT_EQ(runCli({"run", scene, "--resolution-scale", "2"}, out, dir.path), 0) << out;
+    openvdb::io::File file((dir.path / "cache/tiny.0001.vdb").string());
+    file.open();
+    const auto grid = file.readGrid("surface");
+    EXPECT_DOUBLE_EQ(grid->voxelSize()[0], 0.02);  // the scene's 0.04 m halved
+    file.close();
+    EXPECT_EQ(runCli({"run", scene, "--resolution-scale", "0"}, out, dir.path), 2) << out;
+}
+
 TEST(Cli, SolverBlowUpExitsOneAndKeepsNoNaNFrame)
 {
     // Gravity beyond float range overflows the velocity on the first substep.

@@ -727,3 +727,19 @@ TEST(SceneErrors, ParticleLevelSetValuesAreChecked)
     EXPECT_EQ(errorOf(R"({"particle_level_set": {"particles": 8}})"),
               R"(particle_level_set: unknown key "particles")");
 }
+
+TEST(SceneParse, PreviewCameraIsReadAndABadOneIsRefused)
+{
+    const Scene s = parseScene(R"({"output": {"preview": true, "preview_camera":
+        {"eye": [1, 2, 3], "target": [0, 0.5, 0], "fov": 55}}})", "/");
+    EXPECT_TRUE(s.output.previewCameraGiven);
+    EXPECT_EQ(s.output.previewEye, (Vec3{1, 2, 3}));
+    EXPECT_EQ(s.output.previewTarget, (Vec3{0, 0.5, 0}));
+    EXPECT_EQ(s.output.previewFov, 55);
+    EXPECT_FALSE(parseScene("{}", "/").output.previewCameraGiven);
+    EXPECT_EQ(errorOf(R"({"output": {"preview_camera": {"eye": [1, 2, 3]}}})"),
+              R"(output.preview_camera: missing key "target")");
+    EXPECT_NE(errorOf(R"({"output": {"preview_camera": {"eye": [1, 2, 3], "target": [1, 2, 3]}}})")
+                  .find("output.preview_camera.target: must differ from the eye"),
+              std::string::npos);
+}

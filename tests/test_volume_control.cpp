@@ -102,6 +102,23 @@ TEST(VolumeControl, LiquidDrainingThroughAnOpenSideIsNotReplaced)
     EXPECT_LT(worstGap, 0.05);
 }
 
+TEST(VolumeControl, LiquidFallingAwayFromAnOpenTopAddsNothing)
+{
+    // A column up to the open top collapses: its top row moves down through the open side, which
+    // brings no liquid in, so the target stays at the initial volume (nothing flowed out).
+    Scene scene = parseScene(R"({ "name": "collapse",
+        "domain": { "min": [0,0,0], "max": [0.4,0.3,0.1], "voxel_size": 0.025 },
+        "time": { "fps": 24, "frames": 8 },
+        "particle_level_set": { "enabled": false },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.15,0.3,0.1] } ] } })",
+                             "/");
+    Simulation sim(scene);
+    const double initial = sim.state().volumeTarget;
+    double highest = initial;
+    for (int f = 0; f < 8; ++f) highest = std::max(highest, sim.advanceFrame().volumeTarget);
+    EXPECT_LE(highest, initial * (1 + 1e-9));
+}
+
 TEST(VolumeControl, ClosedTankIsLeftAlone)
 {
     // A full closed tank cannot change volume: the compatibility fix removes the divergence.

@@ -270,6 +270,10 @@ struct OutputSpec {
     enum class Mesh { None, Ply, Obj };
     Mesh mesh = Mesh::None; ///< a per-frame mesh of the surface beside each VDB
     bool preview = false; ///< a PNG preview per frame (DIR/preview/)
+    /// output.preview_camera {"eye", "target", "fov"}; not given: the domain's camera.
+    bool previewCameraGiven = false;
+    Vec3 previewEye{0, 0, 0}, previewTarget{0, 0, 0};
+    double previewFov = 40; ///< horizontal, degrees
 };
 
 struct Scene {

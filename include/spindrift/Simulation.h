@@ -52,7 +52,8 @@ struct FrameStats {
     uint64_t pressureUnknowns = 0;   ///< liquid cells in the last solve
     int pressureIterationsTotal = 0; ///< summed over the substeps
     double pressureSolveSeconds = 0; ///< CG time summed over the substeps
-    uint64_t markerParticles = 0, sprayParticles = 0, bubbleParticles = 0, foamParticles = 0;
+    uint64_t markerParticles = 0, sprayParticles = 0, bubbleParticles = 0, foamParticles = 0,
+             mistParticles = 0;
     int spraySubsteps = 0;      ///< one-way: the spray pass's substeps this frame
     double sprayVolume = 0;     ///< m^3: SPH particles * dx^3 / target_particles_per_cell
     uint64_t sphUnknowns = 0;   ///< cells in the last SPH solve

@@ -42,6 +42,7 @@ void Progress::frameDone(const FrameStats& s, int frames, const std::string& fil
     if (s.sprayVolume > 0)
         sph = ", spray " + std::to_string(s.sprayParticles) + " particles (SPH " +
               std::to_string(s.sphIterations) + " it)";
+    if (s.mistParticles > 0) sph += ", mist " + std::to_string(s.mistParticles);
     std::fprintf(stderr,
                  "frame %d/%d: %d substeps, %.2f s, max|u| %.3g m/s, volume %.6g m^3, "
                  "pressure %d it%s -> %s\n",

@@ -19,10 +19,18 @@ namespace {
 /// The preview camera: one for the whole run, so the previews read as motion; it looks 25
 /// degrees down, turned 30 degrees toward +x, at the domain's centre, from where the domain's
 /// bounding sphere fills the view.
-RenderCamera previewCamera(const DomainSpec& d)
+RenderCamera previewCamera(const DomainSpec& d, const OutputSpec& out)
 {
     RenderCamera cam;
     cam.given = true;
+    if (out.previewCameraGiven) {
+        cam.fovDegrees = out.previewFov;
+        for (int a = 0; a < 3; ++a) {
+            cam.eye[a] = out.previewEye[a];
+            cam.target[a] = out.previewTarget[a];
+        }
+        return cam;
+    }
     cam.fovDegrees = 40;
     double centre[3], radius = 0;
     for (int a = 0; a < 3; ++a) {
@@ -91,7 +99,7 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
         writeCheckpoint(scene, sim->state(), scene.output.dir);
         if (scene.output.preview && scene.wantsChannel("surface"))
             renderFramePreview(framePath(scene.output.dir, scene.name, frame),
-                               previewPath(scene, frame), previewCamera(scene.domain), 480, 270);
+                               previewPath(scene, frame), previewCamera(scene.domain, scene.output), 480, 270);
         report.addFrame(stats);
         report.write();
         result.lastFrame = frame;

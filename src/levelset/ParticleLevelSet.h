@@ -112,7 +112,8 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
                 x += h * p.velocity[i] + (0.5f * h * h) * gravity;
                 p.velocity[i] += h * gravity;
                 break;
-            case ParticleKind::Foam: break; // foam lives in its own set
+            case ParticleKind::Foam: // foam lives in its own set
+            case ParticleKind::Mist: break; // mist too (SimState::mist)
             case ParticleKind::Bubble: {
                 // Passive bubbles: grid velocity, plus a rise of 0.3 m/s against gravity once
                 // deeper than 1.5 radii (PhysBAM's velocity offset, not an acceleration).

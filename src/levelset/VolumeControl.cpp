@@ -58,7 +58,11 @@ double openSideOutflow(const SimState& s, const Scene& scene)
                         if (!fb.isOpenOutside(nb)) continue;
                         // The face between c and nb is stored in the voxel on its + side.
                         const Vec3f u = dir < 0 ? *it : vel.getValue(nb);
-                        sum += dir * double(u[a]) * area;
+                        // Only outflow: nothing beyond an open side is liquid, so a face
+                        // pointing inward moves the surface, it brings nothing in (counted,
+                        // liquid falling back from an open top raised the target: +2.5 % on
+                        // ocean_lighthouse's bank).
+                        sum += std::max(0.0, dir * double(u[a])) * area;
                     }
                 }
             }

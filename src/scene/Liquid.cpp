@@ -52,8 +52,6 @@ WaveSpec parseWave(const std::string& path, const Json& j)
 
 OceanSpec parseOcean(const std::string& path, const Json& j)
 {
-    if (path.rfind("liquid.initial", 0) != 0)
-        fail(child(path, "type"), "an ocean is only an initial liquid (liquid.initial)");
     OceanSpec o;
     o.level = getNumber(path, j, "level", o.level);
     const std::string wp = child(path, "waves");
@@ -72,7 +70,9 @@ ShapeSpec parseShape(const std::string& path, const Json& j, const fs::path& bas
 {
     ShapeSpec s;
     s.jsonPath = path;
-    s.type = getShapeType(path, j, kShapeTypeNames);
+    // An ocean is an initial liquid only: elsewhere the type is not offered.
+    s.type = path.rfind("liquid.initial", 0) == 0 ? getShapeType(path, j, kShapeTypeNames)
+                                                  : getShapeType(path, j, kSolidShapeTypeNames);
 
     const ShapeKeys& keys =
         *std::find_if(std::begin(kShapeKeys), std::end(kShapeKeys),

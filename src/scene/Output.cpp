@@ -39,7 +39,8 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
                        bool mist)
 {
     const std::string path = "output";
-    const Json& j = getObject("", root, path, {"dir", "channels", "compression", "half", "mesh", "preview"});
+    const Json& j = getObject("", root, path, {"dir", "channels", "compression", "half", "mesh", "preview",
+                                                   "preview_camera"});
     OutputSpec o;
     // A dir given in the scene is relative to the scene's folder; the default is relative to
     // the working directory, so `spindrift run scenes/x.json` writes ./out/x.
@@ -54,6 +55,19 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
     o.half = getBool(path, j, "half", o.half);
     o.mesh = getEnum(path, j, "mesh", o.mesh, kMeshNames);
     o.preview = getBool(path, j, "preview", o.preview);
+    if (const Json* cam = find(j, "preview_camera")) {
+        const std::string cp = child(path, "preview_camera");
+        const Json& c = getObject(path, j, "preview_camera", {"eye", "target", "fov"});
+        for (const char* key : {"eye", "target"})
+            if (!find(c, key)) fail(cp, std::string("missing key \"") + key + "\"");
+        o.previewCameraGiven = true;
+        o.previewEye = getVec3(cp, c, "eye", o.previewEye);
+        o.previewTarget = getVec3(cp, c, "target", o.previewTarget);
+        o.previewFov = getNumber(cp, c, "fov", o.previewFov, Limit{0, true, 170, true});
+        if (o.previewEye == o.previewTarget)
+            failValue(child(cp, "target"), "must differ from the eye", *find(c, "target"));
+        (void)cam;
+    }
     const bool surface =
         std::find(o.channels.begin(), o.channels.end(), "surface") != o.channels.end();
     if ((o.preview || o.mesh != OutputSpec::Mesh::None) && !surface)
@@ -64,12 +78,16 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
 
 Json outputToJson(const OutputSpec& o)
 {
-    return {{"dir", o.dir},
-            {"channels", o.channels},
-            {"compression", nameOf(o.compression, kCompressionNames)},
-            {"half", o.half},
-            {"mesh", nameOf(o.mesh, kMeshNames)},
-            {"preview", o.preview}};
+    Json j{{"dir", o.dir},
+           {"channels", o.channels},
+           {"compression", nameOf(o.compression, kCompressionNames)},
+           {"half", o.half},
+           {"mesh", nameOf(o.mesh, kMeshNames)},
+           {"preview", o.preview}};
+    if (o.previewCameraGiven)
+        j["preview_camera"] = {{"eye", o.previewEye}, {"target", o.previewTarget},
+                               {"fov", o.previewFov}};
+    return j;
 }
 
 } // namespace spindrift::scenejson

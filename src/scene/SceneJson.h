@@ -90,6 +90,11 @@ inline constexpr Named<ShapeSpec::Type> kShapeTypeNames[] = {{"box", ShapeSpec::
                                                       {"vdb", ShapeSpec::Type::Vdb},
                                                       {"mesh", ShapeSpec::Type::Mesh},
                                                       {"ocean", ShapeSpec::Type::Ocean}};
+/// Colliders, sources and sinks: every shape but the ocean (an initial liquid only).
+inline constexpr Named<ShapeSpec::Type> kSolidShapeTypeNames[] = {{"box", ShapeSpec::Type::Box},
+                                                           {"sphere", ShapeSpec::Type::Sphere},
+                                                           {"vdb", ShapeSpec::Type::Vdb},
+                                                           {"mesh", ShapeSpec::Type::Mesh}};
 inline constexpr Named<WaveSpec::Type> kWaveTypeNames[] = {{"solitary", WaveSpec::Type::Solitary},
                                                     {"linear", WaveSpec::Type::Linear},
                                                     {"stokes", WaveSpec::Type::Stokes}};
