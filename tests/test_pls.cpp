@@ -3,6 +3,7 @@
 /// particle motion, the cache's points grids, and the kinematic Enright/Zalesak cases.
 #include "TestUtil.h"
 
+#include "levelset/LevelSetAdvect.h"
 #include "levelset/ParticleLevelSet.h"
 
 #include <spindrift/Cache.h>
@@ -12,6 +13,8 @@
 #include <spindrift/Verify.h>
 
 #include <openvdb/io/File.h>
+#include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/points/PointAttribute.h>
 #include <openvdb/points/PointCount.h>
 
@@ -427,4 +430,33 @@ TEST(ParticleLevelSet, PositiveMarkerCarvingASubCellAirPocketIsDeleted)
     ASSERT_EQ(p.size(), 2u);
     EXPECT_EQ(p.id[0], keptAir);
     EXPECT_EQ(p.kind[1], ParticleKind::Negative);
+}
+
+TEST(LevelSet, AnOpenBandsFalseInsideTilesAreClearedAndTheTrueInteriorKept)
+{
+    // A sphere (closed band, interior tiles) and, apart from it, one leaf of inside values with
+    // no band around it, like the phi a collider's copy leaves where a run-up thins: the flood
+    // fill's scan carries its last (inside) value into the air tiles after it.
+    auto xform = openvdb::math::Transform::createLinearTransform(0.01);
+    auto grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(0.4f, openvdb::Vec3f(0.5f),
+                                                                         0.01f, 3.0f);
+    openvdb::FloatTree& tree = grid->tree();
+    const float bg = tree.background();
+    const openvdb::CoordBBox domain(openvdb::Coord(0), openvdb::Coord(255));
+    auto insideVoxels = [&] {
+        auto m = openvdb::tools::sdfInteriorMask(tree, 0.0f);
+        return m->activeVoxelCount();
+    };
+    const auto sphere = insideVoxels();
+    auto* leaf = tree.touchLeaf(openvdb::Coord(150, 8, 8));
+    for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i)
+        leaf->setValueOn(i, -0.5f * 0.01f);
+    openvdb::tools::signedFloodFill(tree);
+    const auto flooded = insideVoxels();
+    ASSERT_GT(flooded, sphere + 2 * 512) << "the scan calls air tiles inside (the defect)";
+    outsideBeyond(tree, domain);  // as reinitialisation does first
+    ASSERT_GT(insideVoxels(), sphere + 2 * 512);
+    clearFalseInsideTiles(tree, domain);
+    EXPECT_EQ(insideVoxels(), sphere + 512);  // the sphere and the stray leaf only
+    (void)bg;
 }

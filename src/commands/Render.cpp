@@ -386,7 +386,7 @@ Rgb pointColour(PointKind k)
 {
     switch (k) {
     case PointKind::Spray: return Rgb(0.98, 0.98, 0.98);
-    case PointKind::Foam: return Rgb(0.96, 0.90, 0.62);
+    case PointKind::Foam: return Rgb(0.86, 0.89, 0.86);  // off-white, greyer than spray
     case PointKind::Bubble: return Rgb(0.22, 0.27, 0.36);
     case PointKind::Mist: return Rgb(0.93, 0.95, 0.97);
     }

@@ -100,6 +100,70 @@ inline bool signGhostsFromDomain(openvdb::FloatTree& tree, const openvdb::CoordB
     return changed;
 }
 
+/// The flood fill gives a tile the sign of the last value of the child before it in its scan. A
+/// band that is not closed there (a leaf face holding inside values with no leaf beyond it, as
+/// the phi copied into colliders can leave where a run-up thins on a slope) makes it call whole
+/// rows of air tiles inside: a slab of false liquid (seen on ocean_lighthouse's bank, +3 % of
+/// the volume in a substep, then 14 m/s jets). In a closed band an inside tile never touches an
+/// outside value in the domain, so inside tiles that do are outside; repeated until none is
+/// left (false slabs connect to the air, true interiors are walled by the band's inside half).
+/// Faces are probed voxel by voxel up to leaf-sized tiles, every 8th voxel beyond (a false
+/// region meets the air over whole tiles). Costs the inside tiles' faces, not their volume.
+inline void clearFalseInsideTiles(openvdb::FloatTree& tree, const openvdb::CoordBBox& domain)
+{
+    using namespace openvdb;
+    const float background = tree.background();
+    for (int pass = 0; pass < 64; ++pass) {
+        struct Tile { CoordBBox box; Index level; };
+        std::vector<Tile> tiles;
+        auto it = tree.cbeginValueOff();
+        it.setMaxDepth(FloatTree::ValueOffCIter::LEAF_DEPTH - 1);
+        for (; it; ++it) {
+            if (!it.isTileValue() || !(*it < 0)) continue;
+            CoordBBox box;
+            it.getBoundingBox(box);
+            if (!domain.hasOverlap(box)) continue;
+            tiles.push_back({box, Index(FloatTree::RootNodeType::LEVEL - it.getDepth())});
+        }
+        if (tiles.empty()) return;
+        std::vector<uint8_t> outside(tiles.size(), 0);
+        tbb::parallel_for(size_t(0), tiles.size(), [&](size_t n) {
+            tree::ValueAccessor<const FloatTree> acc(tree);
+            const CoordBBox& b = tiles[n].box;
+            const int step = b.dim().x() > int(FloatTree::LeafNodeType::DIM) ? 8 : 1;
+            for (int a = 0; a < 3 && !outside[n]; ++a) {
+                const int u = (a + 1) % 3, v = (a + 2) % 3;
+                for (int side : {b.min()[a] - 1, b.max()[a] + 1}) {
+                    if (side < domain.min()[a] || side > domain.max()[a]) continue;
+                    for (int i = b.min()[u]; i <= b.max()[u] && !outside[n]; i += step)
+                        for (int j = b.min()[v]; j <= b.max()[v]; j += step) {
+                            Coord c;
+                            c[a] = side;
+                            c[u] = i;
+                            c[v] = j;
+                            if (!domain.isInside(c)) continue;
+                            // Only an outside tile: a lone positive voxel in a leaf may be the
+                            // band's own inconsistency (a full tank's leaves around a collider),
+                            // and flipping on it would clear a true interior.
+                            if (acc.getValueDepth(c) < int(FloatTree::DEPTH) - 1 &&
+                                acc.getValue(c) > 0) {
+                                outside[n] = 1;
+                                break;
+                            }
+                        }
+                }
+            }
+        });
+        bool changed = false;
+        for (size_t n = 0; n < tiles.size(); ++n)
+            if (outside[n]) {
+                tree.addTile(tiles[n].level, tiles[n].box.min(), background, false);
+                changed = true;
+            }
+        if (!changed) return;
+    }
+}
+
 /// Reinitialise phi to |grad phi| = 1 on its band (LevelSetTracker's PDE), trim the band back to
 /// its half width and flood the signs of the tiles inside (and, given the simulation @a domain,
 /// call the tiles beyond it outside; see outsideBeyond). Normalising comes first: a full
@@ -116,7 +180,10 @@ inline void reinitializeLevelSet(openvdb::FloatGrid& surface,
     // Tiles only (minLevel 1): a leaf pass would sign the ghosts from the band again.
     if (domain && signGhostsFromDomain(surface.tree(), *domain))
         openvdb::tools::signedFloodFill(surface.tree(), true, 1, 1);
-    if (domain) outsideBeyond(surface.tree(), *domain);
+    if (domain) {
+        outsideBeyond(surface.tree(), *domain);
+        clearFalseInsideTiles(surface.tree(), *domain);
+    }
 }
 
 /// Grow the band by @a dilation cells (the step's displacement), give every band voxel the value
