@@ -55,7 +55,7 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
     o.half = getBool(path, j, "half", o.half);
     o.mesh = getEnum(path, j, "mesh", o.mesh, kMeshNames);
     o.preview = getBool(path, j, "preview", o.preview);
-    if (const Json* cam = find(j, "preview_camera")) {
+    if (find(j, "preview_camera")) {
         const std::string cp = child(path, "preview_camera");
         const Json& c = getObject(path, j, "preview_camera", {"eye", "target", "fov"});
         for (const char* key : {"eye", "target"})
@@ -66,7 +66,6 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
         o.previewFov = getNumber(cp, c, "fov", o.previewFov, Limit{0, true, 170, true});
         if (o.previewEye == o.previewTarget)
             failValue(child(cp, "target"), "must differ from the eye", *find(c, "target"));
-        (void)cam;
     }
     const bool surface =
         std::find(o.channels.begin(), o.channels.end(), "surface") != o.channels.end();
