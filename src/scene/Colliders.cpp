@@ -4,9 +4,10 @@
 /// rigid motion, and VDB file sequences (one level set per frame).
 #include "scene/SceneJson.h"
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
-#include <cstdio>
-#include <regex>
+#include <cstdlib>
 
 namespace spindrift {
 
@@ -20,17 +21,27 @@ struct FramePattern {
 
 FramePattern findFramePattern(const std::string& file)
 {
-    // Only the file name may hold the pattern, not the folders above it.
+    // Only the file name may hold the pattern, not the folders above it. The first `$F` or `#`
+    // from the left wins. A plain scan, not std::regex: libstdc++'s regex matcher recurses once
+    // per character of a `#+` run, so a long run overflowed the stack (a crash on a scene).
     const std::size_t nameStart = file.find_last_of('/') + 1;
     FramePattern p;
-    static const std::regex kPattern(R"(\$F(\d?)|#+)");
-    std::smatch m;
-    const std::string name = file.substr(nameStart);
-    if (!std::regex_search(name, m, kPattern)) return p;
-    p.pos = nameStart + std::size_t(m.position(0));
-    p.length = std::size_t(m.length(0));
-    if (name[std::size_t(m.position(0))] == '#') p.width = int(p.length);
-    else p.width = m[1].length() ? std::stoi(m[1].str()) : 0;
+    for (std::size_t i = nameStart; i < file.size(); ++i) {
+        if (file[i] == '$' && i + 1 < file.size() && file[i + 1] == 'F') {
+            const bool digit = i + 2 < file.size() && file[i + 2] >= '0' && file[i + 2] <= '9';
+            p.pos = i;
+            p.length = digit ? 3 : 2;
+            p.width = digit ? file[i + 2] - '0' : 0;
+            return p;
+        }
+        if (file[i] == '#') {
+            p.pos = i;
+            while (i < file.size() && file[i] == '#') ++i;
+            p.length = i - p.pos;
+            p.width = int(std::min<std::size_t>(p.length, INT_MAX));
+            return p;
+        }
+    }
     return p;
 }
 
@@ -45,8 +56,12 @@ std::string ShapeSpec::sequenceFile(int number) const
 {
     const FramePattern p = findFramePattern(file);
     if (p.pos == std::string::npos) return file;
-    char digits[32];
-    std::snprintf(digits, sizeof digits, "%0*d", p.width, number);
+    // printf's "%0*d", without its fixed buffer (a run of '#' may be longer than any buffer).
+    std::string digits = std::to_string(std::llabs(static_cast<long long>(number)));
+    const std::size_t sign = number < 0 ? 1 : 0;
+    if (digits.size() + sign < std::size_t(p.width))
+        digits.insert(0, std::size_t(p.width) - digits.size() - sign, '0');
+    if (number < 0) digits.insert(0, 1, '-');
     return file.substr(0, p.pos) + digits + file.substr(p.pos + p.length);
 }
 
@@ -129,6 +144,9 @@ Json collidersToJson(const std::vector<ShapeSpec>& colliders)
     for (const ShapeSpec& s : colliders) {
         Json j = shapeToJson(s);
         if (!s.motion.empty()) {
+            // A keyframed collider takes no velocity (the parser refuses both): without this
+            // erase the resolved scene of such a collider did not parse back.
+            j.erase("velocity");
             Json m;
             if (!s.motion.translate.empty()) m["translate"] = s.motion.translate;
             if (!s.motion.rotate.empty()) m["rotate"] = s.motion.rotate;

@@ -197,7 +197,7 @@ private:
         std::string path;
         for (std::size_t i = 0; i < depth; ++i) {
             const Level& l = mStack[i];
-            path = l.node->is_array() ? element(path, l.node->size() - 1) : child(path, l.key);
+            path = l.node->is_array() ? element(path, l.node->size() - 1) : child(path, step(l.key));
         }
         return path;
     }
@@ -207,7 +207,17 @@ private:
         if (mStack.empty()) return "";
         const Level& l = mStack.back();
         const std::string path = pathOf(mStack.size() - 1);
-        return l.node->is_array() ? element(path, l.node->size()) : child(path, l.key);
+        return l.node->is_array() ? element(path, l.node->size()) : child(path, step(l.key));
+    }
+    /// A key of the file as a path step: as it is, or JSON-quoted when it holds a control
+    /// character ("a\nb" as a key would break the one-line message).
+    static std::string step(const std::string& key)
+    {
+        const bool plain = std::none_of(key.begin(), key.end(), [](char c) {
+            const auto u = static_cast<unsigned char>(c);
+            return u < 0x20 || u == 0x7f;
+        });
+        return plain ? key : quoteString(key);
     }
 
     std::string mSource;

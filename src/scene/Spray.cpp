@@ -45,6 +45,12 @@ SphShapeSpec parseSphShape(const std::string& path, const Json& j, const fs::pat
             s.rate = getNumber(path, j, "rate", s.rate, kPositive);
             s.start = getNumber(path, j, "start", 0.0, kNonNegative);
             s.end = getNumber(path, j, "end", s.end, kNonNegative);
+            // Without "end" (1e30 by default) a start at or past it is the key to name: there is
+            // no "end" value to show.
+            if (!(s.end > s.start) && !find(j, "end"))
+                failValue(child(path, "start"),
+                          "must be < end (" + formatNumber(s.end) + " when not given)",
+                          *find(j, "start"));
             if (!(s.end > s.start))
                 failValue(child(path, "end"), "must be > start (" + formatNumber(s.start) + ")",
                           *find(j, "end"));
