@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <spindrift/Simulation.h>
 
+#include "core/Colliders.h"
 #include "core/Fields.h"
 #include "io/ClosedSurface.h"
 #include "sph/OneWay.h"
@@ -70,6 +71,7 @@ void Simulation::buildStages()
                         mScene.liquid.initial.empty() && mScene.liquid.sources.empty());
     const bool moving = std::any_of(mScene.colliders.begin(), mScene.colliders.end(),
                                     [](const ShapeSpec& c) { return c.moves(); });
+    mMovingColliders = moving;
     if (moving) mStages.push_back(makeMoveCollidersStage(mScene));
     if (grid) {
         if (mScene.pls.enabled) mStages.push_back(makeAdvectParticlesStage(mScene));
@@ -81,6 +83,7 @@ void Simulation::buildStages()
         const auto& g = mScene.physics.gravity;
         if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
             mStages.push_back(makeForcesStage(mScene));
+        if (mScene.physics.wallFriction > 0) mStages.push_back(makeWallFrictionStage(mScene));
         if (spray.twoWay()) {
             for (auto& stage : makeTwoWayStages(mScene, makeExtrapolateStage(mScene)))
                 mStages.push_back(std::move(stage));
@@ -159,21 +162,31 @@ double Simulation::maxSprayVelocity() const
         [](double a, double b) { return std::isnan(a) || std::isnan(b) ? std::nan("") : std::max(a, b); });
 }
 
-/// CFL-limited step: the fastest face (liquid, spray or moving collider) moves at most `cfl`
-/// cells. sqrt(|g| dx) bounds the speed gravity adds during the step, so a liquid at rest still
-/// gets a finite step.
-double Simulation::substepLength(double timeLeft) const
+/// The longest step in which the fastest face (liquid, spray or moving collider), with what
+/// gravity adds during the step, moves at most @a cfl cells.
+double Simulation::stepAtCfl(double cfl, double timeLeft) const
 {
-    const double dx = mState.voxelSize();
     const auto& g = mScene.physics.gravity;
     const double gmag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
     double fastest = std::max(maxVelocity(*mState.velocity), maxSprayVelocity());
     if (mState.colliderVelocity) fastest = std::max(fastest, maxVelocity(*mState.colliderVelocity));
-    const double speed = fastest + std::sqrt(gmag * dx);
-    const double dt = speed > 0 ? mScene.time.cfl * dx / speed : timeLeft;
-    // Avoid a sliver step at the end of the frame: split the remainder evenly.
-    const double steps = std::ceil(timeLeft / dt - 1e-9);
-    return timeLeft / std::max(1.0, steps);
+    if (mMovingColliders)
+        fastest = std::max(fastest,
+                           colliderTranslationSpeed(mScene, mState.time, mState.time + timeLeft));
+    return cflStepLength(fastest, gmag, mState.voxelSize(), cfl);
+}
+
+/// Split what is left of the frame evenly into steps no longer than @a longest (no sliver
+/// step at the frame's end).
+static double evenStep(double timeLeft, double longest)
+{
+    if (!(longest < timeLeft)) return timeLeft;
+    return timeLeft / std::max(1.0, std::ceil(timeLeft / longest - 1e-9));
+}
+
+double Simulation::substepLength(double timeLeft) const
+{
+    return evenStep(timeLeft, stepAtCfl(mScene.time.effectiveCfl(), timeLeft));
 }
 
 FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
@@ -193,8 +206,16 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         const double timeLeft = frameEnd - mState.time;
         double dt = substepLength(timeLeft);
         if (stats.substeps + 1 >= mScene.time.maxSubsteps && dt < timeLeft) {
-            dt = timeLeft;  // the frame must end; record that the CFL limit was exceeded
-            stats.substepsLimited = true;
+            // The frame should end in this step; it may exceed `cfl` but never `max_cfl`,
+            // beyond which the interface loses its volume: then the frame takes more steps.
+            const double ceiling = stepAtCfl(mScene.time.maxCfl, timeLeft);
+            if (ceiling >= timeLeft) {
+                dt = timeLeft;
+                stats.substepsLimited = true;
+            } else {
+                dt = evenStep(timeLeft, ceiling);
+                stats.substepsRaised = true;
+            }
         }
         stats.maxCfl = std::max(
             stats.maxCfl, std::max(maxVelocity(*mState.velocity), maxSprayVelocity()) * dt / dx);

@@ -7,7 +7,8 @@ build=${SPINDRIFT_BUILD_DIR:-$root/build}
 
 packages=(cmake make g++ ccache pkg-config
           libopenvdb-dev libboost-iostreams-dev libtbb-dev libeigen3-dev libblosc-dev
-          nlohmann-json3-dev libcli11-dev libpng-dev libassimp-dev libgtest-dev libopenvdb-tools)
+          nlohmann-json3-dev libcli11-dev libpng-dev libassimp-dev libgtest-dev libopenvdb-tools
+          gnuplot-nox)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -104,12 +104,20 @@ struct TimeSpec {
     int frames = 48;
     double cfl = 1.0;
     int maxSubsteps = 20;
+    /// Hard ceiling on any substep's CFL: substeps are raised past max_substeps to keep it, and
+    /// a larger `cfl` is lowered to it (both with a warning). Above it the interface loses
+    /// volume (stress suite).
+    double maxCfl = 5;
+    double effectiveCfl() const { return cfl < maxCfl ? cfl : maxCfl; }
 };
 
 struct PhysicsSpec {
     Vec3 gravity{0, -9.81, 0};
     double density = 1000;  ///< liquid density (kg/m^3), scales the reported pressure
     double vorticity = 0;   ///< vorticity confinement strength (0 = off, no cost)
+    /// Tangential velocity taken off faces next to walls and colliders each substep:
+    /// 0 free slip (no cost), 1 no slip, between partial slip.
+    double wallFriction = 0;
 };
 
 /// Grid-solver settings (issue 3). Keys live under "solver".

@@ -37,6 +37,7 @@ struct FrameStats {
     double time = 0;            ///< simulated time at the end of the frame (s)
     int substeps = 0;
     bool substepsLimited = false; ///< time.max_substeps forced a step above the CFL limit
+    bool substepsRaised = false;  ///< more substeps than time.max_substeps, to keep time.max_cfl
     double maxCfl = 0;          ///< largest max|u| dt / dx over the substeps
     double maxVelocity = 0;     ///< max |u| component (faces, SPH particles) at frame end (m/s)
     double wallSeconds = 0;
@@ -91,12 +92,14 @@ public:
 private:
     void buildStages();
     double substepLength(double timeLeft) const;
+    double stepAtCfl(double cfl, double timeLeft) const;
     double maxSprayVelocity() const;
 
     Scene mScene;
     SimState mState;
     std::vector<std::unique_ptr<Stage>> mStages;
     std::unique_ptr<sph::OneWaySpray> mOneWay; ///< one-way coupling: the frame's spray pass
+    bool mMovingColliders = false;
     /// One-way: advance the spray over the frame just finished, then copy in this frame's
     /// removed markers at their frame-end state.
     void advanceOneWaySpray(double frameStart, double frameEnd,

@@ -37,6 +37,14 @@ void Progress::update(int frame, int frames, int substep, double secondsPerFrame
 void Progress::frameDone(const FrameStats& s, int frames, const std::string& file)
 {
     ++mFramesDone;
+    if (s.substepsRaised && !mWarnedRaised) {  // once a run: report.json lists every frame
+        mWarnedRaised = true;
+        if (mLineOpen) std::fprintf(stderr, "\n");
+        mLineOpen = false;
+        std::fprintf(stderr, "spindrift: warning: frame %d took %d substeps, more than "
+                             "time.max_substeps, to keep the CFL under time.max_cfl (listed in "
+                             "report.json)\n", s.frame, s.substeps);
+    }
     if (mTerminal) return;  // the live line says it all
     std::string sph;
     if (s.sprayVolume > 0)

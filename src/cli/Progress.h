@@ -20,6 +20,7 @@ private:
     bool mTerminal;
     bool mLineOpen = false;
     int mFramesDone = 0;
+    bool mWarnedRaised = false;
 };
 
 } // namespace spindrift::cli

@@ -11,6 +11,8 @@
 #include <spindrift/Render.h>
 #include <spindrift/Run.h>
 #include <spindrift/SprayPost.h>
+#include <spindrift/Stress.h>
+#include <spindrift/Sweep.h>
 #include <spindrift/Verify.h>
 #include <spindrift/Version.h>
 
@@ -120,6 +122,42 @@ int main(int argc, char** argv)
     verify->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
 
+    // sweep: its own --threads (applied in each rung's child), so the parent never sets up TBB.
+    SweepOptions sweepOptions;
+    std::string sweepResolutions, sweepParam;
+    bool sweepJson = false;
+    CLI::App* sweep = app.add_subcommand(
+        "sweep", "Run a validation case over a ladder of resolutions (and of one setting): "
+                 "errors against a reference, wall time, memory, convergence order; csv, json, plot");
+    sweep->add_option("case", sweepOptions.caseName,
+                      "zalesak | deformation | hydrostatic | standing_wave | dam_break | "
+                      "sph_targeting")
+        ->required();
+    sweep->add_option("--resolutions", sweepResolutions,
+                      "N,N,...: the resolution ladder (default: the case's, see README)");
+    sweep->add_option("--param", sweepParam,
+                      "key=v1,v2,...: a scene key by its JSON path and the values to sweep");
+    sweep->add_option("--out", sweepOptions.outDir,
+                      "Folder for sweep.csv, sweep.json, sweep.png (default out/sweep/<case>)");
+    sweep->add_flag("--json", sweepJson, "Print sweep.json on stdout instead of the table");
+    sweep->add_option("--threads", sweepOptions.threads,
+                      "Worker threads of each run (default: all cores)")
+        ->check(CLI::PositiveNumber);
+
+    StressOptions stressOptions;
+    CLI::App* stress = app.add_subcommand(
+        "stress", "Run scenes built to break solvers, each as `spindrift run` in its own process; "
+                  "prints a table (exit 1 if a case fails)");
+    stress->add_option("--out", stressOptions.outDir, "Folder for the cases (default out/stress)");
+    stress->add_flag("--quick", stressOptions.quick, "The fast subset (CI)");
+    stress->add_option("--case", stressOptions.only, "Run only these cases (repeatable)");
+    stress->add_option("--threads", stressOptions.threads,
+                       "Worker threads of each run (default: all cores)")
+        ->check(CLI::PositiveNumber);
+    stress->add_option("--timeout", stressOptions.timeoutSeconds,
+                       "Seconds after which a run counts as hung (900)")
+        ->check(CLI::PositiveNumber);
+
     std::string cacheDir;
     CLI::App* spray = app.add_subcommand(
         "spray", "Add one-way SPH spray to a finished cache (reads surface and vel_mac or vel)");
@@ -216,6 +254,58 @@ int main(int argc, char** argv)
         }
     }
 
+    if (*stress) {  // each case is a child `spindrift run`: no parallel work here
+        try {
+            std::error_code ec;
+            stressOptions.cli = fs::canonical("/proc/self/exe", ec).string();
+            stressOptions.progress = [](const std::string& line) {
+                std::fprintf(stderr, "%s\n", line.c_str());
+            };
+            const StressResult r = runStress(stressOptions);
+            printStressTable(r);
+            return r.allPassed ? kOk : kFailure;
+        } catch (const InputError& e) {
+            std::fprintf(stderr, "spindrift: %s\n", e.what());
+            return kBadInput;
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "spindrift: stress failed: %s\n", e.what());
+            return kFailure;
+        }
+    }
+
+    if (*sweep) { // each rung runs in a forked child: no parallel work here before runSweep
+        try {
+            if (!sweepResolutions.empty())
+                sweepOptions.resolutions = parseResolutionList(sweepResolutions);
+            if (!sweepParam.empty())
+                parseParamOption(sweepParam, sweepOptions.paramKey, sweepOptions.paramValues);
+            sweepOptions.dataDir =
+                (fs::path(SPINDRIFT_SCENES_DIR).parent_path() / "tests" / "data").string();
+            const bool tty = isatty(STDERR_FILENO) == 1;
+            sweepOptions.progress = [tty](const SweepProgress& p) {
+                if (!tty && !p.finished && p.rungSeconds > 0) return; // logs: start and end only
+                std::fprintf(stderr, "%srung %d/%d  %s%s%s  N=%d  %.1f s (sweep %.0f s)%s%s",
+                             tty ? "\r\033[K" : "", p.rung, p.rungs, p.caseName.c_str(),
+                             p.setting.empty() ? "" : "  ", p.setting.c_str(), p.resolution,
+                             p.rungSeconds, p.totalSeconds,
+                             p.finished ? (p.ok ? "  done" : "  FAILED") : "",
+                             p.finished || !tty ? "\n" : "");
+                std::fflush(stderr);
+            };
+            const SweepResult r = runSweep(sweepOptions);
+            if (sweepJson) std::printf("%s\n", r.json.c_str());
+            else printSweepTable(r);
+            if (!r.warning.empty()) std::fprintf(stderr, "%s\n", r.warning.c_str());
+            return r.failures() > 0 ? kFailure : kOk;
+        } catch (const InputError& e) {
+            std::fprintf(stderr, "spindrift: %s\n", e.what());
+            return kBadInput;
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "spindrift: sweep failed: %s\n", e.what());
+            return kFailure;
+        }
+    }
+
     if (*render) {  // needs no scene: everything comes from the cache
         std::signal(SIGINT, onSignal);
         std::signal(SIGTERM, onSignal);
@@ -252,6 +342,10 @@ int main(int argc, char** argv)
             if (scene.mist.enabled && scene.mist.radius > 0) scene.mist.radius /= resolutionScale;
         }
         const CellEstimate estimate = estimateScene(scene);
+        if (scene.time.cfl > scene.time.maxCfl)
+            std::fprintf(stderr, "spindrift: warning: time.cfl %g is above time.max_cfl %g: steps "
+                                 "use %g (raise time.max_cfl, up to 100, to allow it)\n",
+                         scene.time.cfl, scene.time.maxCfl, scene.time.maxCfl);
 
         if (*spray) {
             std::signal(SIGINT, onSignal);

@@ -68,6 +68,26 @@ std::pair<size_t, double> segmentAt(const Keys& keys, double t, bool& moving)
 
 } // namespace
 
+double colliderTranslationSpeed(const Scene& scene, double t0, double t1)
+{
+    double fastest = 0;
+    for (const ShapeSpec& c : scene.colliders) {
+        if (c.velocityGiven && c.motion.empty()) {
+            fastest = std::max(fastest, Vec3d(c.velocity[0], c.velocity[1], c.velocity[2]).length());
+            continue;
+        }
+        const auto& keys = c.motion.translate;
+        for (size_t i = 0; i + 1 < keys.size(); ++i) {
+            const auto& a = keys[i];
+            const auto& b = keys[i + 1];
+            if (b[0] <= a[0] || b[0] < t0 || a[0] > t1) continue;
+            const Vec3d d(b[1] - a[1], b[2] - a[2], b[3] - a[3]);
+            fastest = std::max(fastest, d.length() / (b[0] - a[0]));
+        }
+    }
+    return fastest;
+}
+
 RigidPose rigidPoseAt(const ShapeSpec& shape, double t)
 {
     RigidPose pose;

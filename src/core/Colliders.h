@@ -34,6 +34,12 @@ struct RigidPose {
 /// The pose of @a shape at time @a t (identity for shapes that do not move rigidly).
 RigidPose rigidPoseAt(const ShapeSpec& shape, double t);
 
+/// The fastest translation (m/s) of any collider of @a scene during [t0, t1]: a constant
+/// velocity, or the steepest keyframed translate segment overlapping the interval. The step's
+/// CFL needs it ahead of the step: the face velocities placed at a step's end miss a collider
+/// that starts and stops within one step (a 50 m/s paddle crossed a pool in one step unseen).
+double colliderTranslationSpeed(const Scene& scene, double t0, double t1);
+
 /// Refuse a collider sequence with missing files for the scene's frames (one line naming the
 /// file) and other collider input this version cannot use.
 void checkColliderInput(const Scene& scene);

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -133,7 +134,18 @@ void fitVelocityTopology(SimState& state, int bandCells)
 int extrapolationCells(const Scene& scene)
 {
     if (scene.solver.extrapolationCells > 0) return scene.solver.extrapolationCells;
-    return int(std::ceil(scene.time.cfl)) + 2;
+    return int(std::ceil(scene.time.effectiveCfl())) + 2;
+}
+
+double cflStepLength(double fastest, double gravity, double dx, double cfl)
+{
+    const double speed = fastest + std::sqrt(gravity * dx);
+    if (!(speed > 0)) return std::numeric_limits<double>::infinity();
+    const double linear = cfl * dx / speed;
+    // (u + g dt) dt = cfl dx in its cancellation-free form.
+    const double quadratic =
+        2 * cfl * dx / (fastest + std::sqrt(fastest * fastest + 4 * gravity * cfl * dx));
+    return std::min(linear, quadratic);
 }
 
 double liquidVolume(const SimState& s)

@@ -42,6 +42,12 @@ void fitVelocityTopology(SimState& state, int bandCells);
 /// the scene sets solver.extrapolation_cells.
 int extrapolationCells(const Scene& scene);
 
+/// The longest step over which a face moving at @a fastest (m/s) and accelerated by @a gravity
+/// (m/s^2) crosses at most @a cfl cells of size @a dx: the smaller of cfl dx / (u + sqrt(g dx))
+/// (the step at CFL <= 1) and the root of (u + g dt) dt = cfl dx, which keeps gravity's own
+/// gain inside the bound above CFL 1 (at 100 g and CFL 5 the first alone let a step end at 25).
+double cflStepLength(double fastest, double gravity, double dx, double cfl);
+
 /// The 64 sub-sample points of cell @a ijk (index space), for volume fractions: a rank-1
 /// (Korobov) lattice, point i at ((i + 1/2)/64, {(19 i + 1/2)/64}, {(41 i + 1/2)/64}) - 1/2.
 /// Each axis sees 64 distinct offsets, so a flat surface's measured volume moves in steps of

@@ -57,6 +57,7 @@ void RunReport::addFrame(const FrameStats& s)
         {"stage_seconds", stages},
         {"substeps", s.substeps},
         {"substeps_limited", s.substepsLimited},
+        {"substeps_raised", s.substepsRaised},
         {"max_velocity", s.maxVelocity},
         {"max_cfl", s.maxCfl},
         {"liquid_volume", s.liquidVolume},
@@ -80,6 +81,9 @@ void RunReport::addFrame(const FrameStats& s)
     if (s.substepsLimited)
         addWarning("frame " + std::to_string(s.frame) + ": time.max_substeps limited the step; " +
                    "CFL reached " + std::to_string(s.maxCfl));
+    if (s.substepsRaised)
+        addWarning("frame " + std::to_string(s.frame) + ": " + std::to_string(s.substeps) +
+                   " substeps, more than time.max_substeps, to keep the CFL under time.max_cfl");
     if (s.pressureFailures > 0)
         addWarning("frame " + std::to_string(s.frame) + ": " + std::to_string(s.pressureFailures) +
                    " pressure solve(s) did not converge");

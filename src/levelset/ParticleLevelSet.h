@@ -16,8 +16,10 @@
 
 #include <tbb/parallel_for.h>
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <utility>
 
@@ -86,12 +88,13 @@ void deleteOutside(ParticleSet& particles, const openvdb::BBoxd& domain,
 
 /// RK2 through the velocity field of markers (and bubbles, with @a bubbleRise added when deep);
 /// spray moves ballistically on the exact parabola, x += dt v + dt^2 g / 2, then v += dt g,
-/// unless @a moveSpray is false (the SPH stages move it). @a makeSampler() returns a callable
+/// unless @a moveSpray is false (the SPH stages move it). Markers move in RK2 sub-steps of at
+/// most @a maxMove (m; one cell in the simulation). @a makeSampler() returns a callable
 /// `Vec3f(const Vec3f& world)` for one thread.
 template<typename SamplerFactory>
 void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
                      const openvdb::FloatGrid* phi, const SamplerFactory& makeSampler,
-                     bool moveSpray = true)
+                     bool moveSpray = true, float maxMove = std::numeric_limits<float>::max())
 {
     const float h = float(dt);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
@@ -103,8 +106,17 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
             switch (p.kind[i]) {
             case ParticleKind::Negative:
             case ParticleKind::Positive: {
-                const openvdb::Vec3f mid = x + 0.5f * h * u(x);
-                x += h * u(mid);
+                // Sub-steps of at most one cell (@a maxMove), as the level set's back-trace.
+                float left = h;
+                for (int k = 0; k < 256 && left > 0.0f; ++k) {
+                    const openvdb::Vec3f v = u(x);
+                    const float moved = v.length() * left;
+                    float step = left;
+                    if (moved > maxMove && k + 1 < 256) step = left / std::ceil(moved / maxMove);
+                    const openvdb::Vec3f mid = x + 0.5f * step * v;
+                    x += step * u(mid);
+                    left = step == left ? 0.0f : left - step;
+                }
                 break;
             }
             case ParticleKind::Spray:

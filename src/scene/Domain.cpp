@@ -41,23 +41,25 @@ DomainSpec parseDomain(const Json& root)
 TimeSpec parseTime(const Json& root)
 {
     const std::string path = "time";
-    const Json& j = getObject("", root, path, {"fps", "frames", "cfl", "max_substeps"});
+    const Json& j = getObject("", root, path, {"fps", "frames", "cfl", "max_substeps", "max_cfl"});
     TimeSpec t;
     t.fps = getNumber(path, j, "fps", t.fps, kPositive);
     t.frames = getInt(path, j, "frames", t.frames, kAtLeastOne);
     t.cfl = getNumber(path, j, "cfl", t.cfl, kPositive);
     t.maxSubsteps = getInt(path, j, "max_substeps", t.maxSubsteps, kAtLeastOne);
+    t.maxCfl = getNumber(path, j, "max_cfl", t.maxCfl, Limit{0, true, 100, false});
     return t;
 }
 
 PhysicsSpec parsePhysics(const Json& root)
 {
     const std::string path = "physics";
-    const Json& j = getObject("", root, path, {"gravity", "density", "vorticity"});
+    const Json& j = getObject("", root, path, {"gravity", "density", "vorticity", "wall_friction"});
     PhysicsSpec p;
     p.gravity = getVec3(path, j, "gravity", p.gravity);
     p.density = getNumber(path, j, "density", p.density, kPositive);
     p.vorticity = getNumber(path, j, "vorticity", p.vorticity, kNonNegative);
+    p.wallFriction = getNumber(path, j, "wall_friction", p.wallFriction, kUnitInterval);
     return p;
 }
 
@@ -90,12 +92,14 @@ Json domainToJson(const DomainSpec& d)
 
 Json timeToJson(const TimeSpec& t)
 {
-    return {{"fps", t.fps}, {"frames", t.frames}, {"cfl", t.cfl}, {"max_substeps", t.maxSubsteps}};
+    return {{"fps", t.fps}, {"frames", t.frames}, {"cfl", t.cfl}, {"max_substeps", t.maxSubsteps},
+            {"max_cfl", t.maxCfl}};
 }
 
 Json physicsToJson(const PhysicsSpec& p)
 {
-    return {{"gravity", p.gravity}, {"density", p.density}, {"vorticity", p.vorticity}};
+    return {{"gravity", p.gravity}, {"density", p.density}, {"vorticity", p.vorticity},
+            {"wall_friction", p.wallFriction}};
 }
 
 Json solverToJson(const SolverSpec& s)

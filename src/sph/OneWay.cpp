@@ -170,9 +170,9 @@ OneWayStats OneWaySpray::advance(SimState& view, double frameEnd,
     while (view.time < frameEnd - 1e-12 * frameEnd) {
         if (interrupted && interrupted()) throw Interrupted();
         const double timeLeft = frameEnd - view.time;
-        const double speed =
-            std::max(maxParticleSpeed(view.particles), liquidSpeed) + std::sqrt(gmag * dx);
-        double dt = speed > 0 ? mScene.time.cfl * dx / speed : timeLeft;
+        double dt = std::min(timeLeft, cflStepLength(std::max(maxParticleSpeed(view.particles),
+                                                              liquidSpeed),
+                                                     gmag, dx, mScene.time.effectiveCfl()));
         dt = timeLeft / std::max(1.0, std::ceil(timeLeft / dt - 1e-9));
 
         if (mScene.spray.surfaceEmission.enabled)

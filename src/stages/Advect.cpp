@@ -37,12 +37,25 @@ Vec3d clampToDomain(Vec3d p, const Coord& cells)
     return p;
 }
 
-/// RK2 back-trace of index position @a p over @a h = dt/dx (index units per m/s).
+/// RK2 back-trace of index position @a p over @a h = dt/dx (index units per m/s), in sub-steps
+/// that each cross at most one cell: above CFL 1 a single midpoint step cuts across curved
+/// streamlines, and the level set loses volume (20 % of a dam break at CFL 50). At CFL <= 1 it
+/// is the one RK2 step, with no extra samples.
 template<typename AccT>
-Vec3d traceBack(AccT& vel, const Vec3d& p, double h, const Coord& cells)
+Vec3d traceBack(AccT& vel, Vec3d p, double h, const Coord& cells)
 {
-    const Vec3d mid = clampToDomain(p - 0.5 * h * sampleVelocity(vel, p), cells);
-    return clampToDomain(p - h * sampleVelocity(vel, mid), cells);
+    constexpr int kMaxSubsteps = 256;  // a CFL-256 step still ends; the last one takes the rest
+    double left = h;
+    for (int k = 0; k < kMaxSubsteps && left != 0.0; ++k) {
+        const Vec3d v = sampleVelocity(vel, p);
+        const double cellsMoved = v.length() * std::abs(left);
+        double step = left;
+        if (cellsMoved > 1.0 && k + 1 < kMaxSubsteps) step = left / std::ceil(cellsMoved);
+        const Vec3d mid = clampToDomain(p - 0.5 * step * v, cells);
+        p = clampToDomain(p - step * sampleVelocity(vel, mid), cells);
+        left = step == left ? 0.0 : left - step;
+    }
+    return p;
 }
 
 class AdvectStage final : public Stage {

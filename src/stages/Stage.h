@@ -31,6 +31,7 @@ public:
 std::unique_ptr<Stage> makeMoveCollidersStage(const Scene& scene);
 std::unique_ptr<Stage> makeAdvectStage(const Scene& scene);
 std::unique_ptr<Stage> makeForcesStage(const Scene& scene);
+std::unique_ptr<Stage> makeWallFrictionStage(const Scene& scene);
 std::unique_ptr<Stage> makeProjectStage(const Scene& scene);
 std::unique_ptr<Stage> makeExtrapolateStage(const Scene& scene);
 std::unique_ptr<Stage> makeAdvectParticlesStage(const Scene& scene);

@@ -1,0 +1,105 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file test_stability.cpp
+/// @brief Step control at large CFL and strong gravity, and the wall-friction stage: the fixes
+/// the stress suite (`spindrift stress`) asked for, each against an independent number.
+#include "TestUtil.h"
+
+#include "core/Fields.h"
+
+#include <spindrift/Scene.h>
+#include <spindrift/Simulation.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace spindrift;
+using spindrift::test::tinyScene;
+
+TEST(StepControl, GravitysGainDuringAStepStaysWithinTheCfl)
+{
+    // Above CFL 1 the step must satisfy (u + g dt) dt <= cfl dx, the distance a face moves
+    // while gravity accelerates it; at CFL <= 1 it is cfl dx / (u + sqrt(g dx)) as before.
+    const double dx = 0.01;
+    for (double g : {9.81, 981.0})
+        for (double u : {0.0, 2.0, 30.0})
+            for (double cfl : {0.5, 1.0, 5.0, 10.0}) {
+                const double dt = cflStepLength(u, g, dx, cfl);
+                EXPECT_LE((u + g * dt) * dt, cfl * dx * (1 + 1e-12)) << g << " " << u << " " << cfl;
+                if (cfl <= 1) EXPECT_NEAR(dt, cfl * dx / (u + std::sqrt(g * dx)), 1e-15);
+            }
+    // 100 g from rest at CFL 5: the old rule, 5 sqrt(dx / g), let the step end at CFL 25.
+    const double dt = cflStepLength(0, 981, dx, 5);
+    EXPECT_NEAR(981 * dt * dt / dx, 5.0, 1e-9);
+}
+
+TEST(StepControl, MaxCflRaisesSubstepsPastMaxSubstepsAndKeepsTheVolume)
+{
+    // CFL 50 with max_substeps 1 lost 35 % of a dam break in half a second: max_cfl (5)
+    // lowers the CFL and raises the substep count instead, with the frame saying so.
+    const Scene scene = parseScene(R"({ "name": "cfl50",
+        "domain": { "min": [0,0,0], "max": [0.6,0.4,0.04], "voxel_size": 0.01,
+                    "boundary": { "y+": "wall" } },
+        "time": { "fps": 24, "frames": 12, "cfl": 50, "max_substeps": 1 },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.2,0.3,0.04] } ] } })",
+                                   "/");
+    EXPECT_DOUBLE_EQ(scene.time.effectiveCfl(), 5.0);
+    Simulation sim(scene);
+    bool raised = false;
+    double worstCfl = 0, worstVolume = 0;
+    const double v0 = 0.2 * 0.3 * 0.04;
+    for (int f = 0; f < 12; ++f) {
+        const FrameStats s = sim.advanceFrame();
+        raised = raised || s.substepsRaised;
+        worstCfl = std::max(worstCfl, s.maxCfl);
+        worstVolume = std::max(worstVolume, std::abs(s.liquidVolume / v0 - 1));
+    }
+    EXPECT_TRUE(raised);
+    EXPECT_LE(worstCfl, 5.0 * 1.05);  // gravity's gain is inside the bound, not in maxCfl
+    EXPECT_LT(worstVolume, 0.05);
+}
+
+TEST(WallFriction, PartialSlipTakesTheFractionOffTheWallRowEachSubstep)
+{
+    // A layer 4 cells deep sliding at 0.1 m/s along the floor without gravity: u(y) alone is
+    // divergence free, so the projection leaves it; the faces beside the floor lose the fraction
+    // f each substep, u0 (1 - f)^n, and the rows above keep u0.
+    const double f = 0.1, u0 = 0.1;
+    const Scene scene = parseScene(R"({ "name": "slide",
+        "domain": { "min": [0,0,0], "max": [1,0.1,0.04], "voxel_size": 0.01 },
+        "time": { "fps": 50, "frames": 5 },
+        "physics": { "gravity": [0,0,0], "wall_friction": 0.1 },
+        "particle_level_set": { "enabled": false },
+        "liquid": { "initial": [ { "type": "box", "min": [0.2,0,0], "max": [0.8,0.04,0.04],
+                                   "velocity": [0.1,0,0] } ] } })",
+                                   "/");
+    Simulation sim(scene);
+    int substeps = 0;
+    for (int i = 0; i < 5; ++i) substeps += sim.advanceFrame().substeps;
+    auto u = sim.state().velocity->getConstAccessor();
+    // Mid-layer in x and z (k = 1: beside no z wall), the floor row j = 0 and the row j = 2.
+    const double wallRow = u.getValue(openvdb::Coord(50, 0, 1))[0];
+    const double inner = u.getValue(openvdb::Coord(50, 2, 1))[0];
+    EXPECT_NEAR(wallRow, u0 * std::pow(1 - f, substeps), 0.02 * u0) << substeps << " substeps";
+    EXPECT_NEAR(inner, u0, 0.02 * u0);
+    // No slip: the floor row holds the wall's velocity.
+    Scene noSlip = scene;
+    noSlip.physics.wallFriction = 1;
+    Simulation sim1(noSlip);
+    sim1.advanceFrame();
+    EXPECT_NEAR(sim1.state().velocity->getConstAccessor().getValue(openvdb::Coord(50, 0, 1))[0],
+                0.0, 1e-3 * u0);
+}
+
+TEST(WallFriction, FreeSlipBuildsNoStageAndFrictionIsRefusedOutsideZeroToOne)
+{
+    const Scene scene = parseScene(tinyScene("fr", 1), "/");
+    EXPECT_EQ(scene.physics.wallFriction, 0.0);
+    for (const std::string& name : Simulation(scene).stageNames()) EXPECT_NE(name, "wallFriction");
+    try {
+        parseScene(R"({ "physics": { "wall_friction": 1.5 } })", "/");
+        FAIL() << "wall_friction 1.5 accepted";
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()).rfind("physics.wall_friction", 0), 0u) << e.what();
+    }
+}
