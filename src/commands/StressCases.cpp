@@ -96,7 +96,7 @@ std::vector<StressCase> buildCases()
     // at 100 g: the impact's loss is returned over frames, not within one.
     cases.back().volumeLo = -0.15;
     cases.back().endLo = -0.05;
-    cases.back().quickFrames = 3;
+    cases.back().quickFrames = 8;
     cases.back().quick = true;
 
     {   // Zero gravity (no sqrt(g dx) in the step): a drifting sphere. Nothing may add energy.
