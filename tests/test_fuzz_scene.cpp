@@ -907,3 +907,15 @@ TEST(SceneFuzz, KeysWithControlCharactersKeepErrorMessagesOnOneLine)
     EXPECT_EQ(errorOf(R"({"liquid": {"x\ty": [1e999]}})"),
               R"(liquid."x\ty"[0]: must be a finite number, got 1e999)");
 }
+
+TEST(SceneFuzz, ADomainBeyondA32BitIndexSpaceIsRefusedNamingTheDomain)
+{
+    // A voxel size the fuzzer tried (5e-324) passed `check` and could not run.
+    try {
+        spindrift::parseScene(R"({ "domain": { "voxel_size": 1e-300 } })", "/");
+        FAIL() << "accepted";
+    } catch (const spindrift::InputError& e) {
+        EXPECT_EQ(std::string(e.what()).rfind("domain", 0), 0u) << e.what();
+        EXPECT_NE(std::string(e.what()).find("2^28"), std::string::npos) << e.what();
+    }
+}

@@ -123,14 +123,15 @@ void checkLimits(const CellEstimate& e, double maxCells, double maxMemoryMB)
         maxMemoryMB = 0.8 * pages * page / 1048576.0;
     }
     char msg[256];
-    if (e.activeCells() > maxCells) {
+    // Written so that a NaN estimate is refused too.
+    if (!(e.activeCells() <= maxCells)) {
         std::snprintf(msg, sizeof(msg),
                       "scene: estimated %.3g active cells (liquid %.3g, bands %.3g) exceed "
                       "--max-cells %.3g; coarsen domain.voxel_size or raise --max-cells",
                       e.activeCells(), e.liquidCells, e.bandCells + e.colliderCells, maxCells);
         throw InputError(msg);
     }
-    if (e.memoryMB > maxMemoryMB) {
+    if (!(e.memoryMB <= maxMemoryMB)) {
         std::snprintf(msg, sizeof(msg),
                       "scene: estimated memory %.0f MB exceeds the limit of %.0f MB; coarsen "
                       "domain.voxel_size or raise --max-memory",

@@ -262,12 +262,16 @@ std::vector<StressCase> buildCases()
                                            {"start", 0}, {"end", 0.03}}}}};
         c.scene["colliders"] = {box({0.5, 0.0, -0.01}, {0.505, 0.4, 0.05})};
         c.scene["output"]["channels"].push_back("collider");
+        // A shot like this is run with spray: the splash the level set cannot hold becomes
+        // two-way SPH particles, counted in the volume (dx^3 / n_t each).
+        c.scene["spray"] = {{"coupling", "two_way"}};
+        c.scene["output"]["channels"].push_back("spray");
         c.volumeFromTarget = true;
         c.volumeLo = -0.15;
         c.volumeHi = 0.10;
         c.sourceEnergyPerVolume = kRho * (0.5 * 100.0 * 100.0 + kG * 0.17);
-        c.knownLimit = "the splash of a 100 m/s jet leaves the level set as ballistic particles "
-                       "(not counted as liquid without spray)";
+        c.knownLimit = "at 100 m/s the liquid and spray fall short of what the source booked "
+                       "(-96 % in frame 1, -38 % at the end)";
         cases.push_back(c);
     }
 

@@ -34,6 +34,13 @@ DomainSpec parseDomain(const Json& root)
                            "xyz"[a] + " (extent " + formatNumber(extent, 6) + " / voxel_size " +
                            formatNumber(d.voxelSize) + " = " + formatNumber(cells, 6) + " cells)");
         }
+        // OpenVDB indexes cells with 32-bit coordinates; bands and ghost cells need room too.
+        constexpr double kMaxCellsPerAxis = double(1 << 28);
+        if (!(cells <= kMaxCellsPerAxis)) {
+            fail(path, "more than 2^28 cells along " + std::string(1, "xyz"[a]) + " (extent " +
+                           formatNumber(extent, 6) + " / voxel_size " +
+                           formatNumber(d.voxelSize) + "): beyond a 32-bit index space");
+        }
     }
     return d;
 }
