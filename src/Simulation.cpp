@@ -164,6 +164,40 @@ double Simulation::maxSprayVelocity() const
 
 /// The longest step in which the fastest face (liquid, spray or moving collider), with what
 /// gravity adds during the step, moves at most @a cfl cells.
+/// The fastest liquid or spray source switched on during [t0, t1): its velocity is imposed
+/// inside the step, after the step length was chosen from the fields (a 100 m/s jet starting
+/// from rest took one 10 ms step and lost 96 % of what it emitted).
+static double activeSourceSpeed(const Scene& scene, double t0, double t1)
+{
+    auto speed = [](const auto& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
+    double fastest = 0;
+    for (const LiquidSourceSpec& src : scene.liquid.sources)
+        if (t1 > src.start && t0 < src.end) fastest = std::max(fastest, speed(src.shape.velocity));
+    for (const SphShapeSpec& src : scene.spray.sources)
+        if (t1 > src.start && t0 < src.end) fastest = std::max(fastest, speed(src.velocity));
+    return fastest;
+}
+
+/// A frame whose liquid volume control could not hold stops the run before it is written: a
+/// finished run that lost a quarter of its water is not a result.
+void Simulation::checkVolumeHeld(const FrameStats& stats) const
+{
+    const VolumeControlSpec& vc = mScene.liquid.volumeControl;
+    if (!vc.enabled || !(vc.maxError > 0) || !(stats.volumeTarget > 0)) return;
+    // Two-way spray is liquid that left the level set (its target counts it); in the other
+    // modes spray is not part of the target.
+    const double held = stats.liquidVolume + (mScene.spray.twoWay() ? stats.sprayVolume : 0.0);
+    const double error = held / stats.volumeTarget - 1;
+    if (std::abs(error) <= vc.maxError) return;
+    char buf[400];
+    std::snprintf(buf, sizeof(buf),
+                  "frame %d: the liquid's volume is %.1f %% %s its target, beyond "
+                  "liquid.volume_control.max_error %g (lower time.cfl, refine "
+                  "domain.voxel_size, or raise max_error and resume)",
+                  stats.frame, 100 * std::abs(error), error < 0 ? "below" : "above", vc.maxError);
+    throw SimulationError(buf);
+}
+
 double Simulation::stepAtCfl(double cfl, double timeLeft) const
 {
     const auto& g = mScene.physics.gravity;
@@ -173,6 +207,7 @@ double Simulation::stepAtCfl(double cfl, double timeLeft) const
     if (mMovingColliders)
         fastest = std::max(fastest,
                            colliderTranslationSpeed(mScene, mState.time, mState.time + timeLeft));
+    fastest = std::max(fastest, activeSourceSpeed(mScene, mState.time, mState.time + timeLeft));
     return cflStepLength(fastest, gmag, mState.voxelSize(), cfl);
 }
 
@@ -270,6 +305,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     stats.velocityVoxels = mState.velocity->activeVoxelCount();
     stats.liquidVolume = liquidVolume(mState);
     stats.volumeTarget = mState.volumeTarget;
+    checkVolumeHeld(stats);
     stats.wallSeconds = std::chrono::duration<double>(Clock::now() - frameStart).count();
     stats.peakMemoryMB = peakMemoryMB();
     return stats;

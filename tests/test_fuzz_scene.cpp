@@ -150,7 +150,7 @@ const Corpus& corpus()
               "type", "min", "max", "center", "radius", "file", "grid", "velocity", "open",
               "thickness", "level", "waves", "height", "x0", "direction", "wavelength", "phase",
               "active_depth", "sources", "sinks", "start", "end", "volume_control", "enabled",
-              "time_constant", "motion", "translate", "rotate", "pivot", "start_frame", "rate",
+              "time_constant", "max_error", "motion", "translate", "rotate", "pivot", "start_frame", "rate",
               "positions", "particles_per_cell", "target_density", "density_targeting",
               "surface_emission", "speed", "reincorporation", "conversion", "foam_lifetime",
               "coarsening", "max_particles", "channels", "compression", "half", "mesh", "preview",

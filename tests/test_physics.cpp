@@ -30,21 +30,6 @@ double maxLiquidVelocity(const SimState& s)
     return m;
 }
 
-/// Distance of the surge front from the back wall: the largest x of liquid in the floor cells.
-double frontPosition(const SimState& s)
-{
-    auto phi = s.surface->getConstAccessor();
-    const double dx = s.voxelSize();
-    double front = 0;
-    for (int k = 0; k < s.cells.z(); ++k)
-        for (int i = 0; i < s.cells.x() - 1; ++i) {
-            const float a = phi.getValue(openvdb::Coord(i, 0, k));
-            const float b = phi.getValue(openvdb::Coord(i + 1, 0, k));
-            if (a < 0 && b >= 0) front = std::max(front, (i + 0.5 + a / (a - b)) * dx);
-        }
-    return front;
-}
-
 } // namespace
 
 TEST(Hydrostatic, StillWaterStaysStillAndFloorPressureIsRhoGH)

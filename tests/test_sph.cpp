@@ -4,6 +4,8 @@
 /// without spray builds none of it.
 #include "TestUtil.h"
 
+#include "core/Measures.h"
+
 #include <spindrift/Cache.h>
 #include <spindrift/Estimate.h>
 #include <spindrift/Simulation.h>
@@ -57,20 +59,6 @@ Bounds sprayBounds(const SimState& s)
     }
     if (b.count) b.mean /= double(b.count);
     return b;
-}
-
-/// Mean of W / n_t over the cells within @a radius cells of @a centre (world).
-double coreDensity(const SimState& s, double nTarget, const openvdb::Vec3d& centre, double radius)
-{
-    const openvdb::Vec3d c = s.xform->worldToIndex(centre);
-    double sum = 0;
-    int n = 0;
-    for (auto it = s.sph.weight->cbeginValueOn(); it; ++it)
-        if ((it.getCoord().asVec3d() - c).length() <= radius) {
-            sum += *it;
-            ++n;
-        }
-    return n ? sum / n / nTarget : 0.0;
 }
 
 } // namespace
@@ -182,13 +170,13 @@ SimState blockAfter(const std::string& keys, double seconds, Bounds* start = nul
 TEST(SphDensityTargeting, OverDenseTargetCompressesTheCoreWithinFourDtau)
 {
     const SimState s = blockAfter(R"("target_density": 2.0)", 1.0);
-    EXPECT_NEAR(coreDensity(s, 8, {0.5, 0.5, 0.5}, 2.0), 2.0, 0.1);
+    EXPECT_NEAR(coreDensity(s, 8, {0.5, 0.5, 0.5}, 2.0).ratio, 2.0, 0.1);
 }
 
 TEST(SphDensityTargeting, UnderDenseTargetExpandsTheCoreWithinFourDtau)
 {
     const SimState s = blockAfter(R"("target_density": 0.5)", 1.0);
-    EXPECT_NEAR(coreDensity(s, 8, {0.5, 0.5, 0.5}, 2.0), 0.5, 0.025);
+    EXPECT_NEAR(coreDensity(s, 8, {0.5, 0.5, 0.5}, 2.0).ratio, 0.5, 0.025);
 }
 
 TEST(SphDensityTargeting, ExpansionOnlyDoesNotContractAnUnderDenseBlock)

@@ -103,3 +103,81 @@ TEST(WallFriction, FreeSlipBuildsNoStageAndFrictionIsRefusedOutsideZeroToOne)
         EXPECT_EQ(std::string(e.what()).rfind("physics.wall_friction", 0), 0u) << e.what();
     }
 }
+
+namespace {
+
+/// A standing sheet one voxel thick, its faces at 0.37 and 0.37 + 1 of a cell (1 cm cells).
+Scene sheetScene(double maxError)
+{
+    Scene scene = parseScene(R"({ "name": "sheet",
+        "domain": { "min": [0,0,0], "max": [0.05,0.4,0.04], "voxel_size": 0.01,
+                    "boundary": { "y+": "wall" } },
+        "time": { "fps": 24, "frames": 8 },
+        "liquid": { "initial": [ { "type": "box", "min": [0.0237,0,0],
+                                   "max": [0.0337,0.3,0.04] } ] } })",
+                             "/");
+    scene.liquid.volumeControl.maxError = maxError;
+    return scene;
+}
+
+} // namespace
+
+TEST(VolumeGuard, TheInitialSurfaceHoldsTheShapesExactVolume)
+{
+    // Aligned with the cells, a box is held whole as sampled. A sheet one cell thick at 0.37 of
+    // a cell: the zero crossing of the sampled distance lies exactly on the left face (the
+    // distance is linear across it) but half-way between the two centres straddling the right
+    // face, so the samples hold (0.5 + 0.13) / 1 = 63 % of it; the surface is shifted to hold
+    // all of it, and volume control holds that.
+    Scene box = sheetScene(0.25);
+    box.liquid.initial[0].min = {0, 0, 0};
+    box.liquid.initial[0].max = {0.03, 0.3, 0.04};
+    const double boxVolume = 0.03 * 0.3 * 0.04, sheetVolume = 0.01 * 0.3 * 0.04;
+    EXPECT_DOUBLE_EQ(exactInitialVolume(box), boxVolume);
+    const SimState b = makeInitialState(box);
+    EXPECT_NEAR(b.initialVolumeHeld, 1.0, 2e-3);  // its top edges rounded: left as sampled
+    EXPECT_DOUBLE_EQ(liquidVolume(b) / boxVolume, b.initialVolumeHeld);
+    const Scene sheet = sheetScene(0.25);
+    const SimState s = makeInitialState(sheet);
+    EXPECT_NEAR(s.initialVolumeHeld, 0.63, 0.03);
+    // The measure moves in steps of 1/64 of a cell per face: 1.6 % of a sheet one cell thick.
+    EXPECT_NEAR(liquidVolume(s) / sheetVolume, 1.0, 1.0 / 64);
+    EXPECT_DOUBLE_EQ(s.volumeTarget, liquidVolume(s));
+    // A sphere apart from the box has an exact volume too; overlapping shapes do not.
+    Scene two = box;
+    ShapeSpec ball;
+    ball.type = ShapeSpec::Type::Sphere;
+    ball.center = {0.025, 0.35, 0.02};
+    ball.radius = 0.015;
+    two.liquid.initial.push_back(ball);
+    EXPECT_NEAR(exactInitialVolume(two), boxVolume + 4.0 / 3.0 * M_PI * std::pow(0.015, 3), 1e-12);
+    EXPECT_NEAR(liquidVolume(makeInitialState(two)) / exactInitialVolume(two), 1.0, 1e-2);
+    two.liquid.initial[1].center = {0.025, 0.29, 0.02};
+    EXPECT_EQ(exactInitialVolume(two), -1.0);
+}
+
+TEST(VolumeGuard, StopsOnTheFirstFrameWhoseVolumeIsOffTargetByMoreThanMaxError)
+{
+    // Unguarded, find the first frame whose liquid is off its target by more than 45 % (the
+    // under-resolved sheet swells by a third, then loses half as it falls: frame 6); guarded at
+    // 45 %, the run must stop at exactly that frame, naming it, and never earlier.
+    const double maxError = 0.45;
+    Simulation free(sheetScene(0));
+    int firstBad = 0;
+    for (int f = 1; f <= 8 && firstBad == 0; ++f) {
+        const FrameStats s = free.advanceFrame();
+        if (std::abs(s.liquidVolume / s.volumeTarget - 1) > maxError) firstBad = f;
+    }
+    ASSERT_GT(firstBad, 1) << "the sheet should drift more than 45 %, after frame 1";
+    Simulation guarded(sheetScene(maxError));
+    for (int f = 1; f < firstBad; ++f) EXPECT_NO_THROW(guarded.advanceFrame()) << f;
+    try {
+        guarded.advanceFrame();
+        ADD_FAILURE() << "frame " << firstBad << " should have stopped the run";
+    } catch (const SimulationError& e) {
+        const std::string what = e.what();
+        EXPECT_EQ(what.rfind("frame " + std::to_string(firstBad) + ": the liquid's volume is", 0),
+                  0u) << what;
+        EXPECT_NE(what.find("liquid.volume_control.max_error 0.45"), std::string::npos) << what;
+    }
+}

@@ -147,8 +147,11 @@ TEST(SceneParse, VolumeControlKeysAreRead)
     const Scene d = parseScene("{}", "/");
     EXPECT_TRUE(d.liquid.volumeControl.enabled);
     EXPECT_DOUBLE_EQ(d.liquid.volumeControl.timeConstant, 0.05);
+    EXPECT_DOUBLE_EQ(d.liquid.volumeControl.maxError, 0.5);
     const Scene s = parseScene(
-        R"({"liquid": {"volume_control": {"enabled": false, "time_constant": 0.2}}})", "/");
+        R"({"liquid": {"volume_control": {"enabled": false, "time_constant": 0.2,
+                                          "max_error": 0}}})", "/");
+    EXPECT_DOUBLE_EQ(s.liquid.volumeControl.maxError, 0.0);
     EXPECT_FALSE(s.liquid.volumeControl.enabled);
     EXPECT_DOUBLE_EQ(s.liquid.volumeControl.timeConstant, 0.2);
     EXPECT_NE(sceneToJson(s).find("\"time_constant\": 0.2"), std::string::npos);
@@ -166,6 +169,8 @@ TEST(SceneErrors, VolumeControlValuesAreChecked)
     };
     EXPECT_EQ(errorOf(R"({"liquid": {"volume_control": {"time_constant": 0}}})"),
               "liquid.volume_control.time_constant: must be > 0, got 0");
+    EXPECT_EQ(errorOf(R"({"liquid": {"volume_control": {"max_error": -0.1}}})"),
+              "liquid.volume_control.max_error: must be >= 0, got -0.1");
     EXPECT_EQ(errorOf(R"({"liquid": {"volume_control": {"enabled": "yes"}}})"),
               R"(liquid.volume_control.enabled: expected true or false, got "yes")");
     EXPECT_EQ(errorOf(R"({"liquid": {"volume_control": {"gain": 1}}})"),

@@ -1,7 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file Bench.h
-/// @brief `spindrift bench`: seconds per frame with stage breakdown, sparse scaling and CG cost,
-/// printed as tables. Timings are measurements of this machine, never test assertions.
+/// @brief `spindrift bench`: tables of this machine's measurements. First the peer comparison
+/// (a closed 1 m tank's dam break at 64 and 128 cells against Mantaflow's seconds per frame,
+/// measured earlier on this machine, with the stage split), the memory bandwidth (STREAM triad)
+/// and the thread scaling; then seconds per frame with stage breakdown, sparse scaling, the
+/// pressure CG's cost against the floor the bandwidth sets, splash, deep water and SPH. Markdown,
+/// or one JSON object. Timings are measurements, never test assertions.
 #pragma once
 
 #include <cstdio>
@@ -9,7 +13,9 @@
 namespace spindrift {
 
 struct BenchOptions {
-    bool quick = false; ///< 64-cell cases only (a minute or two)
+    bool quick = false; ///< 64-cell cases only, fewer frames (a few minutes)
+    /// One JSON object on @a out at the end instead of markdown tables; progress on stderr.
+    bool json = false;
 };
 
 /// Run the benchmark cases and print their tables to @a out. Returns 0.

@@ -151,6 +151,10 @@ struct PlsSpec {
 struct VolumeControlSpec {
     bool enabled = true;
     double timeConstant = 0.05; ///< tau (s): how fast a volume error is returned
+    /// The run stops (exit 1) after a frame whose liquid (+ two-way spray) is off the target by
+    /// more than this fraction: volume control can no longer hold it, the run is no result (a
+    /// coarse preview may lose a third of a splash and still be useful). 0: never stop.
+    double maxError = 0.5;
 };
 
 /// A liquid source: while start <= t < end its shape is filled with liquid moving at its velocity.

@@ -61,6 +61,9 @@ struct SimState {
     int lastReseedFrame = 0;              ///< frame of the last particle reseed
     double volumeTarget = 0;              ///< liquid volume to hold (m^3): initial - outflow
     double volumeErrorIntegral = 0;       ///< time integral of the relative volume error (s)
+    /// Share of the initial shapes' exact volume their sampled level set held before the
+    /// surface was shifted to hold it all (-1: no exact volume; 1: held as sampled).
+    double initialVolumeHeld = -1;
     double time = 0;                      ///< simulated seconds
     int frame = 0;                        ///< number of completed frames
 
@@ -78,6 +81,12 @@ struct SimState {
 /// Build the initial state of @a scene: transform, liquid level set, zero velocity, colliders.
 /// Throws InputError for unusable assets.
 SimState makeInitialState(const Scene& scene);
+
+/// The exact volume (m^3) of the initial liquid shapes inside the domain when they have one:
+/// boxes and spheres inside the domain, apart from each other, no colliders; -1 otherwise.
+/// makeInitialState shifts the surface by up to half a cell to hold it.
+double exactInitialVolume(const Scene& scene);
+
 
 /// Liquid volume inside the domain (m^3): each band cell counts the fraction
 /// clamp(1/2 - phi/dx, 0, 1) of its volume, each interior cell counts fully.

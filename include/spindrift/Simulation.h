@@ -92,6 +92,7 @@ public:
 private:
     void buildStages();
     double substepLength(double timeLeft) const;
+    void checkVolumeHeld(const FrameStats& stats) const;
     double stepAtCfl(double cfl, double timeLeft) const;
     double maxSprayVelocity() const;
 

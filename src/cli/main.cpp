@@ -67,6 +67,25 @@ void printEstimate(const Scene& scene, const CellEstimate& e)
     std::printf("memory estimate: %.0f MB\n", e.memoryMB);
 }
 
+/// Run one verb's body and map what it throws to the exit codes every verb shares: an
+/// interrupt 130, bad input 2 (one line naming the field or file), any other failure 1.
+template<typename Fn>
+int runGuarded(const char* verb, Fn&& body)
+{
+    try {
+        return body();
+    } catch (const Interrupted&) {
+        std::fprintf(stderr, "spindrift: interrupted; finished frames are intact\n");
+        return kInterrupted;
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "spindrift: %s\n", e.what());
+        return kBadInput;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "spindrift: %s failed: %s\n", verb, e.what());
+        return kFailure;
+    }
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -93,10 +112,12 @@ int main(int argc, char** argv)
                     "Cells per metre times this (2: voxel_size halved, 8x the cells)")
         ->check(CLI::PositiveNumber);
 
-    bool quick = false;
-    CLI::App* bench = app.add_subcommand("bench", "Measure seconds per frame, sparse scaling and "
-                                                  "CG cost; prints tables");
+    bool quick = false, benchJson = false;
+    CLI::App* bench = app.add_subcommand("bench", "Measure seconds per frame against a peer, "
+                                                  "bandwidth, sparse scaling and CG cost; prints "
+                                                  "tables");
     bench->add_flag("--quick", quick, "Only the 64-cell cases");
+    bench->add_flag("--json", benchJson, "Print the tables as one JSON object on stdout");
     bench->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
 
@@ -216,6 +237,7 @@ int main(int argc, char** argv)
     if (*bench) {
         BenchOptions options;
         options.quick = quick;
+        options.json = benchJson;
         return runBenchmarks(options);
     }
 
@@ -228,7 +250,7 @@ int main(int argc, char** argv)
                 if (step == steps) std::fprintf(stderr, "\n");
                 std::fflush(stderr);
             };
-        try {
+        return runGuarded("verify", [&] {
             const VerifyResult r = runVerify(verifyOptions);
             if (json) {
                 std::printf("{\"case\": \"%s\", \"method\": \"%s\", \"resolution\": %d, "
@@ -247,15 +269,12 @@ int main(int argc, char** argv)
                             100 * r.shapeErrorRelative, r.steps, r.seconds, r.particles,
                             r.outDir.c_str());
             }
-            return kOk;
-        } catch (const InputError& e) {
-            std::fprintf(stderr, "spindrift: %s\n", e.what());
-            return kBadInput;
-        }
+            return int(kOk);
+        });
     }
 
     if (*stress) {  // each case is a child `spindrift run`: no parallel work here
-        try {
+        return runGuarded("stress", [&] {
             std::error_code ec;
             stressOptions.cli = fs::canonical("/proc/self/exe", ec).string();
             stressOptions.progress = [](const std::string& line) {
@@ -263,18 +282,12 @@ int main(int argc, char** argv)
             };
             const StressResult r = runStress(stressOptions);
             printStressTable(r);
-            return r.allPassed ? kOk : kFailure;
-        } catch (const InputError& e) {
-            std::fprintf(stderr, "spindrift: %s\n", e.what());
-            return kBadInput;
-        } catch (const std::exception& e) {
-            std::fprintf(stderr, "spindrift: stress failed: %s\n", e.what());
-            return kFailure;
-        }
+            return int(r.allPassed ? kOk : kFailure);
+        });
     }
 
     if (*sweep) { // each rung runs in a forked child: no parallel work here before runSweep
-        try {
+        return runGuarded("sweep", [&] {
             if (!sweepResolutions.empty())
                 sweepOptions.resolutions = parseResolutionList(sweepResolutions);
             if (!sweepParam.empty())
@@ -296,20 +309,14 @@ int main(int argc, char** argv)
             if (sweepJson) std::printf("%s\n", r.json.c_str());
             else printSweepTable(r);
             if (!r.warning.empty()) std::fprintf(stderr, "%s\n", r.warning.c_str());
-            return r.failures() > 0 ? kFailure : kOk;
-        } catch (const InputError& e) {
-            std::fprintf(stderr, "spindrift: %s\n", e.what());
-            return kBadInput;
-        } catch (const std::exception& e) {
-            std::fprintf(stderr, "spindrift: sweep failed: %s\n", e.what());
-            return kFailure;
-        }
+            return int(r.failures() > 0 ? kFailure : kOk);
+        });
     }
 
     if (*render) {  // needs no scene: everything comes from the cache
         std::signal(SIGINT, onSignal);
         std::signal(SIGTERM, onSignal);
-        try {
+        return runGuarded("render", [&] {
             if (!cameraText.empty()) renderOptions.camera = parseCamera(cameraText);
             if (!frameRange.empty())
                 parseFrameRange(frameRange, renderOptions.first, renderOptions.last);
@@ -320,17 +327,8 @@ int main(int argc, char** argv)
             const RenderResult r = runRender(renderOptions);
             std::printf("render: %s (%d frames of %s.####.png), contact sheet: %s\n",
                         r.outDir.c_str(), r.frames, r.name.c_str(), r.contactSheet.c_str());
-            return kOk;
-        } catch (const Interrupted&) {
-            std::fprintf(stderr, "spindrift: interrupted; finished frames are intact\n");
-            return kInterrupted;
-        } catch (const InputError& e) {
-            std::fprintf(stderr, "spindrift: %s\n", e.what());
-            return kBadInput;
-        } catch (const std::exception& e) {
-            std::fprintf(stderr, "spindrift: render failed: %s\n", e.what());
-            return kFailure;
-        }
+            return int(kOk);
+        });
     }
 
     cli::Progress progress;

@@ -7,6 +7,9 @@
 
 #include <nlohmann/json.hpp>
 #include <openvdb/tools/PointIndexGrid.h>
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -16,11 +19,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace spindrift {
 
@@ -109,12 +117,12 @@ struct PositionArray {
     void getPos(size_t n, PosType& xyz) const { xyz = (*positions)[n]; }
 };
 
-/// Seconds per call of @a f, the best of three (the machine is shared and noisy).
+/// Seconds per call of @a f, the best of @a runs (the machine is shared and noisy).
 template<typename F>
-double bestOfThree(F&& f)
+double bestOf(int runs, F&& f)
 {
     double best = 1e30;
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < runs; ++k) {
         const auto t0 = std::chrono::steady_clock::now();
         f();
         best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
@@ -171,7 +179,7 @@ DamResult runDam(int cells, double scale, int frames, bool pls = true,
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         }
         const PositionArray array{&copy.position};
-        r.indexGridSeconds = bestOfThree([&] {
+        r.indexGridSeconds = bestOf(3, [&] {
             auto grid = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(
                 array, xform);
             (void)grid;
@@ -285,176 +293,554 @@ SphBench runSph(int cellsAcross, double scale)
 
 } // namespace
 
-int runBenchmarks(const BenchOptions& options, std::FILE* out)
+namespace {
+
+/// One table cell: its markdown text and its JSON value (a number where the cell holds one).
+struct Cell {
+    std::string text;
+    nlohmann::json value;
+    Cell(const char* s) : text(s), value(text) {}
+    Cell(std::string s) : text(std::move(s)), value(text) {}
+};
+
+/// @a v as printf's @a format shows it in markdown, unrounded in JSON.
+Cell num(double v, const char* format)
+{
+    char text[64];
+    std::snprintf(text, sizeof(text), format, v);
+    Cell c(text);
+    c.value = v;
+    return c;
+}
+
+Cell integer(uint64_t v)
+{
+    Cell c(std::to_string(v));
+    c.value = v;
+    return c;
+}
+
+/// A markdown table that can also be written as JSON. With @a live set each row prints as it
+/// is added (the heading when the Report starts it), so a long bench shows its progress.
+struct Table {
+    std::string title; ///< without the "## "
+    std::vector<std::string> columns;
+    std::vector<std::vector<Cell>> rows;
+    std::FILE* live = nullptr;
+
+    void add(std::vector<Cell> row)
+    {
+        if (live) {
+            printRow(live, row);
+            std::fflush(live);
+        }
+        rows.push_back(std::move(row));
+    }
+    void printHead(std::FILE* f) const
+    {
+        std::fprintf(f, "## %s\n\n|", title.c_str());
+        for (const std::string& c : columns) std::fprintf(f, " %s |", c.c_str());
+        std::fprintf(f, "\n|");
+        for (size_t i = 0; i < columns.size(); ++i) std::fprintf(f, "---|");
+        std::fprintf(f, "\n");
+    }
+    static void printRow(std::FILE* f, const std::vector<Cell>& row)
+    {
+        std::fprintf(f, "|");
+        for (const Cell& c : row) {
+            if (c.text.empty()) std::fputs(" |", f);
+            else std::fprintf(f, " %s |", c.text.c_str());
+        }
+        std::fprintf(f, "\n");
+    }
+    nlohmann::json toJson() const
+    {
+        nlohmann::json all = nlohmann::json::array();
+        for (const auto& row : rows) {
+            nlohmann::json values = nlohmann::json::array();
+            for (const Cell& c : row) values.push_back(c.value);
+            all.push_back(std::move(values));
+        }
+        return {{"title", title}, {"columns", columns}, {"rows", all}};
+    }
+};
+
+/// The bench's tables: markdown on @a out as they fill, or with --json one object at the end
+/// and nothing else on @a out (a line per case goes to stderr instead).
+class Report {
+public:
+    Report(std::FILE* out, bool json) : mOut(out), mJson(json) {}
+
+    /// Start a table; in markdown its heading prints now, its rows as they are added.
+    Table& table(std::string title, std::vector<std::string> columns)
+    {
+        Table& t = mTables.emplace_back();
+        t.title = std::move(title);
+        t.columns = std::move(columns);
+        if (!mJson) {
+            if (mTables.size() > 1) std::fprintf(mOut, "\n");
+            t.printHead(mOut);
+            std::fflush(mOut);
+            t.live = mOut;
+        }
+        return t;
+    }
+    void progress(const std::string& what) const
+    {
+        if (mJson) std::fprintf(stderr, "bench: %s\n", what.c_str());
+    }
+    /// JSON: every table, plus the keys put in @a extra.
+    void finish() const
+    {
+        if (!mJson) return;
+        nlohmann::json j = extra;
+        j["tables"] = nlohmann::json::array();
+        for (const Table& t : mTables) j["tables"].push_back(t.toJson());
+        std::fprintf(mOut, "%s\n", j.dump(2).c_str());
+        std::fflush(mOut);
+    }
+
+    nlohmann::json extra = nlohmann::json::object(); ///< keys beside "tables" in the JSON
+
+private:
+    std::FILE* mOut;
+    bool mJson;
+    std::deque<Table> mTables; ///< a deque: the references table() hands out stay valid
+};
+
+size_t activeThreads()
+{
+    return tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+}
+
+/// Memory bandwidth (GB/s) by STREAM's triad a[i] = b[i] + s c[i] on 3 x 2^24 doubles (3 x 128
+/// MB, far past any cache), the best of 5 runs. 24 bytes an element: two reads and a write; the
+/// write-allocate read of a that most caches add is not counted.
+double streamTriadGBs()
+{
+    const size_t n = size_t(1) << 24;
+    std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
+    const double s = 3.0;
+    const double seconds = bestOf(5, [&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                              for (size_t i = r.begin(); i != r.end(); ++i) a[i] = b[i] + s * c[i];
+                          });
+    });
+    if (a[n / 2] != 7.0) return 0; // reads the result, so the loop cannot be dropped
+    return 24.0 * double(n) / seconds / 1e9;
+}
+
+/// Bytes one PCG iteration must stream for @a n unknowns, the floor memory bandwidth sets on its
+/// time: the 7-point matrix-vector product reads 7 entries a row (8-byte value, 4-byte column
+/// index), and about 10 vector streams of 8 bytes pass through the product's input and output,
+/// the preconditioner, the axpys and the dot products. A model to adjust (a matrix-free or
+/// single-precision solver moves less), not a measurement.
+double pcgBytesPerIteration(uint64_t n)
+{
+    return double(n) * (7 * (8 + 4) + 10 * 8);
+}
+
+/// The peer comparison's case: a 1 m cube tank walled on all six sides, a 0.25 x 0.5 x 1 m dam
+/// against x-, 30 fps, @a cells across; every other key at its default (particle level set on).
+Scene peerTank(int cells, int frames)
+{
+    char text[800];
+    std::snprintf(text, sizeof(text), R"({ "name": "bench_peer",
+        "domain": { "min": [0,0,0], "max": [1,1,1], "voxel_size": %.17g,
+                    "boundary": {"y+": "wall"} },
+        "time": { "fps": 30, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.25,0.5,1] } ] } })",
+                  1.0 / cells, frames);
+    return parseScene(text, "/");
+}
+
+/// Mantaflow on the same case, measured earlier on this machine, and what Spindrift aims at.
+struct PeerCase {
+    const char* name;
+    int cells, frames;
+    double mantaflowSeconds, mantaflowSteps; ///< per frame
+    double targetSeconds;                    ///< per frame
+};
+constexpr PeerCase kPeers[] = {{"peer64", 64, 25, 0.27, 1.9, 1.5 * 0.27},
+                               {"peer128", 128, 10, 3.7, 3.0, 3.7}};
+
+/// Sums over the frames of one peer run.
+struct PeerResult {
+    double seconds = 0, substeps = 0, cgIterations = 0;
+    std::map<std::string, double> stage; ///< seconds by stage name
+    /// % of the wall time spent in stage @a name.
+    double share(const std::string& name) const
+    {
+        const auto it = stage.find(name);
+        return it == stage.end() || seconds <= 0 ? 0.0 : 100.0 * it->second / seconds;
+    }
+};
+
+PeerResult runPeer(int cells, int frames)
+{
+    Simulation sim(peerTank(cells, frames));
+    PeerResult r;
+    for (int f = 0; f < frames; ++f) {
+        const FrameStats st = sim.advanceFrame();
+        r.seconds += st.wallSeconds;
+        r.substeps += st.substeps;
+        r.cgIterations += st.pressureIterationsTotal;
+        for (const auto& [name, sec] : st.stageSeconds) r.stage[name] += sec;
+    }
+    return r;
+}
+
+using PeerRuns = std::vector<std::pair<PeerCase, PeerResult>>;
+
+/// Each peer run's share of wall time per stage, stages sorted by their summed share, at most
+/// ten; "other" holds the remaining stages and the time outside any stage.
+void peerStageSplit(Report& report, const PeerRuns& runs)
+{
+    std::map<std::string, double> total;
+    for (const auto& [c, r] : runs)
+        for (const auto& [name, sec] : r.stage) total[name] += r.share(name);
+    std::vector<std::string> names;
+    for (const auto& [name, sum] : total) names.push_back(name);
+    std::stable_sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
+        return total.at(a) > total.at(b);
+    });
+    if (names.size() > 10) names.resize(10);
+    std::vector<std::string> columns{"scene"};
+    for (const std::string& name : names) columns.push_back(name + " %");
+    columns.push_back("other %");
+    Table& t = report.table("Peer stage split: % of wall time per stage, all frames", columns);
+    for (const auto& [c, r] : runs) {
+        std::vector<Cell> row{c.name};
+        double shown = 0;
+        for (const std::string& name : names) {
+            shown += r.share(name);
+            row.push_back(num(r.share(name), "%.1f"));
+        }
+        row.push_back(num(100.0 - shown, "%.1f"));
+        t.add(std::move(row));
+    }
+}
+
+void peerJson(Report& report, const PeerRuns& runs)
+{
+    nlohmann::json peer = nlohmann::json::object();
+    for (const auto& [c, r] : runs) {
+        nlohmann::json share = nlohmann::json::object();
+        for (const auto& [name, sec] : r.stage) share[name] = r.share(name);
+        peer[c.name] = {{"frames", c.frames},
+                        {"seconds_per_frame", r.seconds / c.frames},
+                        {"substeps_per_frame", r.substeps / c.frames},
+                        {"cg_iterations_per_frame", r.cgIterations / c.frames},
+                        {"mantaflow_seconds_per_frame", c.mantaflowSeconds},
+                        {"mantaflow_steps_per_frame", c.mantaflowSteps},
+                        {"target_seconds_per_frame", c.targetSeconds},
+                        {"stage_share", share}};
+    }
+    report.extra["peer"] = peer;
+}
+
+/// The peer cases against Mantaflow's seconds per frame, and their stage split.
+void benchPeers(Report& report, const BenchOptions& options)
+{
+    std::vector<PeerCase> cases{kPeers[0]};
+    if (options.quick) cases[0].frames = 8;
+    else cases.push_back(kPeers[1]);
+    std::string title = "Peer comparison: 1 m tank walled on all six sides, 0.25 x 0.5 x 1 m dam, "
+                        "30 fps, default settings, wall time; Mantaflow steps/frame:";
+    for (const PeerCase& c : cases)
+        title += std::string(" ") + c.name + " " + num(c.mantaflowSteps, "%.1f").text;
+    if (options.quick) title += " (quick: peer64 only, its first 8 frames)";
+    Table& t = report.table(title, {"scene", "frames", "s/frame", "substeps/frame",
+                                    "CG iterations/frame", "Mantaflow s/frame",
+                                    "ratio (Spindrift/Mantaflow)", "target s/frame"});
+    PeerRuns runs;
+    for (const PeerCase& c : cases) {
+        report.progress(std::string(c.name) + ", " + std::to_string(c.frames) + " frames");
+        const PeerResult r = runPeer(c.cells, c.frames);
+        const double perFrame = r.seconds / c.frames;
+        t.add({c.name, integer(c.frames), num(perFrame, "%.3f"),
+               num(r.substeps / c.frames, "%.2f"), num(r.cgIterations / c.frames, "%.0f"),
+               num(c.mantaflowSeconds, "%.2f"), num(perFrame / c.mantaflowSeconds, "%.2f"),
+               num(c.targetSeconds, "%.3f")});
+        runs.emplace_back(c, r);
+    }
+    peerStageSplit(report, runs);
+    peerJson(report, runs);
+}
+
+void printBandwidth(Report& report, double bandwidthGBs)
+{
+    Table& t = report.table("Memory bandwidth (STREAM triad): a[i] = b[i] + s c[i] on 3 x 2^24 "
+                            "doubles, TBB parallel_for, best of 5; 24 bytes/element, "
+                            "write-allocate not counted",
+                            {"threads", "GB/s"});
+    t.add({integer(activeThreads()), num(bandwidthGBs, "%.2f")});
+    report.extra["bandwidth_gb_s"] = bandwidthGBs;
+}
+
+/// Seconds per frame of the peer tank with TBB held to @a threads for the whole run.
+double peerSecondsPerFrame(int cells, int frames, size_t threads)
+{
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    return runPeer(cells, frames).seconds / frames;
+}
+
+void benchThreadScaling(Report& report, const BenchOptions& options)
+{
+    const int cells = options.quick ? 64 : 128, frames = 4;
+    const size_t all = activeThreads(); // all cores, or --threads
+    Table& t = report.table("Thread scaling: peer" + std::to_string(cells) + ", first " +
+                                std::to_string(frames) + " frames, 1 thread against " +
+                                std::to_string(all),
+                            {"threads", "s/frame", "speed-up"});
+    report.progress("thread scaling, 1 thread");
+    const double one = peerSecondsPerFrame(cells, frames, 1);
+    t.add({integer(1), num(one, "%.3f"), num(1.0, "%.2f")});
+    report.progress("thread scaling, " + std::to_string(all) + " threads");
+    const double many = peerSecondsPerFrame(cells, frames, all);
+    t.add({integer(all), num(many, "%.3f"), num(one / many, "%.2f")});
+}
+
+std::vector<int> damSizes(const BenchOptions& options)
+{
+    if (options.quick) return {64};
+    return {64, 128};
+}
+
+/// The dam break with and without the particle level set, and the particles' throughput.
+void benchDamBreak(Report& report, const BenchOptions& options)
 {
     const int frames = 6;
-    std::fprintf(out, "## Dam break (default scene geometry), %d frames at 24 fps, wall time\n\n",
-                 frames);
-    std::fprintf(out, "| cells across | level set | s/frame | state MB | advect %% | forces %% | "
-                      "project %% | extrapolate %% | particle level set %% |\n"
-                      "|---|---|---|---|---|---|---|---|---|\n");
-    std::vector<int> sizes{64};
-    if (!options.quick) sizes.push_back(128);
+    Table& t = report.table("Dam break (default scene geometry), " + std::to_string(frames) +
+                                " frames at 24 fps, wall time",
+                            {"cells across", "level set", "s/frame", "state MB", "advect %",
+                             "forces %", "project %", "extrapolate %", "particle level set %"});
     std::vector<std::pair<int, DamResult>> withPls;
-    for (int n : sizes)
+    for (int n : damSizes(options))
         for (bool pls : {false, true}) {
+            report.progress("dam break " + std::to_string(n) + (pls ? " particle" : " plain"));
             const DamResult r = runDam(n, 1.0, frames, pls);
             auto share = [&](const char* s) {
                 return r.stageShare.count(s) ? r.stageShare.at(s) : 0.0;
             };
-            std::fprintf(out, "| %d | %s | %.3f | %.1f | %.0f | %.0f | %.0f | %.0f | %.0f |\n", n,
-                         pls ? "particle" : "plain", r.secondsPerFrame, r.stateMB, share("advect"),
-                         share("applyForces"), share("project"), share("extrapolate"),
-                         share("advectParticles") + share("correctLevelSet"));
-            std::fflush(out);
+            t.add({integer(n), pls ? "particle" : "plain", num(r.secondsPerFrame, "%.3f"),
+                   num(r.stateMB, "%.1f"), num(share("advect"), "%.0f"),
+                   num(share("applyForces"), "%.0f"), num(share("project"), "%.0f"),
+                   num(share("extrapolate"), "%.0f"),
+                   num(share("advectParticles") + share("correctLevelSet"), "%.0f")});
             if (pls) withPls.emplace_back(n, r);
         }
 
-    std::fprintf(out, "\n## Particle level set throughput (the dam breaks above)\n\n"
-                      "| cells across | particles | particles/s (advected + corrected) | "
-                      "bytes/particle | leaf sort ms | PointIndexGrid build ms |\n"
-                      "|---|---|---|---|---|---|\n");
+    Table& p = report.table("Particle level set throughput (the dam breaks above)",
+                            {"cells across", "particles", "particles/s (advected + corrected)",
+                             "bytes/particle", "leaf sort ms", "PointIndexGrid build ms"});
     for (const auto& [n, r] : withPls)
-        std::fprintf(out, "| %d | %llu | %.3g | %.1f | %.1f | %.1f |\n", n,
-                     (unsigned long long)r.markers,
-                     r.markerSubsteps / std::max(1e-9, r.plsSeconds),
-                     r.particleBytes / double(std::max<uint64_t>(1, r.markers)),
-                     1e3 * r.sortSeconds, 1e3 * r.indexGridSeconds);
+        p.add({integer(n), integer(r.markers),
+               num(r.markerSubsteps / std::max(1e-9, r.plsSeconds), "%.3g"),
+               num(r.particleBytes / double(std::max<uint64_t>(1, r.markers)), "%.1f"),
+               num(1e3 * r.sortSeconds, "%.1f"), num(1e3 * r.indexGridSeconds, "%.1f")});
+}
 
-    std::fprintf(out, "\n## Sparse scaling: the same water in a domain of 8x the box volume "
-                      "(64 cells across the tight box; 2.83x longer and taller)\n\n");
+void benchSparseBox(Report& report)
+{
+    const int frames = 6;
+    Table& t = report.table("Sparse scaling: the same water in a domain of 8x the box volume "
+                            "(64 cells across the tight box; 2.83x longer and taller)",
+                            {"domain", "s/frame", "state MB", "active voxels"});
     // Run both after the tables above so neither pays the process's warm-up.
+    report.progress("sparse scaling, tight and 8x volume");
     const DamResult tight = runDam(64, 1.0, frames);
     const DamResult wide = runDam(64, std::sqrt(8.0), frames);
-    std::fprintf(out, "| domain | s/frame | state MB | active voxels |\n|---|---|---|---|\n");
-    std::fprintf(out, "| tight | %.3f | %.1f | %llu |\n", tight.secondsPerFrame, tight.stateMB,
-                 (unsigned long long)tight.liquidVoxels);
-    std::fprintf(out, "| 8x volume | %.3f | %.1f | %llu |\n", wide.secondsPerFrame, wide.stateMB,
-                 (unsigned long long)wide.liquidVoxels);
-    std::fprintf(out, "| ratio | %.2f | %.2f | |\n\n", wide.secondsPerFrame / tight.secondsPerFrame,
-                 wide.stateMB / tight.stateMB);
+    t.add({"tight", num(tight.secondsPerFrame, "%.3f"), num(tight.stateMB, "%.1f"),
+           integer(tight.liquidVoxels)});
+    t.add({"8x volume", num(wide.secondsPerFrame, "%.3f"), num(wide.stateMB, "%.1f"),
+           integer(wide.liquidVoxels)});
+    t.add({"ratio", num(wide.secondsPerFrame / tight.secondsPerFrame, "%.2f"),
+           num(wide.stateMB / tight.stateMB, "%.2f"), ""});
+}
 
-    // The same column in a tight tank and in a huge, empty domain (1.2e10 cells in its box):
-    // each run in a fresh process, its peak memory its own. Until frame 5 the water is the same
-    // in both; after it the tight tank's walls stop the spreading sheet, the huge domain's do
-    // not, so the huge run carries more liquid voxels: compare per voxel too.
-    const int columnFrames = options.quick ? 5 : 12;
-    std::fprintf(out, "## Sparse scaling: a 0.1 x 0.2 x 0.1 m column at 1 cm, particle level set, "
-                      "%d frames, in a 0.6 x 0.6 x 0.3 m tank and a 40 x 30 x 10 m domain\n\n",
-                 columnFrames);
-    std::fprintf(out, "| domain | s/frame | peak MB | substeps | active voxels | "
-                      "us / voxel / substep |\n|---|---|---|---|---|---|\n");
-    const ChildRun small = runInChild(cornerColumnScene("0.6,0.6,0.3", columnFrames));
-    const ChildRun huge = runInChild(cornerColumnScene("40,30,10", columnFrames));
-    auto perVoxel = [&](const ChildRun& r) {
-        return 1e6 * r.secondsPerFrame * columnFrames / std::max(1, r.substeps) /
-               double(std::max<uint64_t>(1, r.voxels));
-    };
-    for (const auto& [name, r] : {std::pair<const char*, const ChildRun&>{"0.6 x 0.6 x 0.3 m", small},
-                                  {"40 x 30 x 10 m", huge}}) {
-        if (!r.ok) { std::fprintf(out, "| %s | failed | | | | |\n", name); continue; }
-        std::fprintf(out, "| %s | %.3f | %.0f | %d | %llu | %.2f |\n", name, r.secondsPerFrame,
-                     r.peakMB, r.substeps, (unsigned long long)r.voxels, perVoxel(r));
+struct ColumnRuns {
+    int frames = 0;
+    ChildRun tank, huge;
+};
+
+/// The same column in a tight tank and in a huge, empty domain (1.2e10 cells in its box), each
+/// `spindrift run` in a child process.
+ColumnRuns runColumns(const BenchOptions& options, const Report& report)
+{
+    ColumnRuns r;
+    r.frames = options.quick ? 5 : 12;
+    report.progress("column in a tank and in a huge domain (child processes)");
+    r.tank = runInChild(cornerColumnScene("0.6,0.6,0.3", r.frames));
+    r.huge = runInChild(cornerColumnScene("40,30,10", r.frames));
+    return r;
+}
+
+double usPerVoxelSubstep(const ChildRun& r, int frames)
+{
+    return 1e6 * r.secondsPerFrame * frames / std::max(1, r.substeps) /
+           double(std::max<uint64_t>(1, r.voxels));
+}
+
+/// Until frame 5 the water is the same in both; after it the tight tank's walls stop the
+/// spreading sheet, the huge domain's do not, so the huge run carries more liquid voxels:
+/// compare per voxel too.
+void printColumns(Report& report, const ColumnRuns& c)
+{
+    Table& t = report.table("Sparse scaling: a 0.1 x 0.2 x 0.1 m column at 1 cm, particle level "
+                            "set, " + std::to_string(c.frames) + " frames, in a 0.6 x 0.6 x "
+                            "0.3 m tank and a 40 x 30 x 10 m domain",
+                            {"domain", "s/frame", "peak MB", "substeps", "active voxels",
+                             "us / voxel / substep"});
+    for (const auto& [name, r] : {std::pair<const char*, const ChildRun&>{"0.6 x 0.6 x 0.3 m",
+                                                                          c.tank},
+                                  {"40 x 30 x 10 m", c.huge}}) {
+        if (!r.ok) {
+            t.add({name, "failed", "", "", "", ""});
+            continue;
+        }
+        t.add({name, num(r.secondsPerFrame, "%.3f"), num(r.peakMB, "%.0f"), integer(r.substeps),
+               integer(r.voxels), num(usPerVoxelSubstep(r, c.frames), "%.2f")});
     }
-    if (small.ok && huge.ok)
-        std::fprintf(out, "| ratio | %.2f | %.2f | | %.2f | %.2f |\n\n",
-                     huge.secondsPerFrame / small.secondsPerFrame, huge.peakMB / small.peakMB,
-                     double(huge.voxels) / double(small.voxels), perVoxel(huge) / perVoxel(small));
-    std::fflush(out);
+    if (c.tank.ok && c.huge.ok)
+        t.add({"ratio", num(c.huge.secondsPerFrame / c.tank.secondsPerFrame, "%.2f"),
+               num(c.huge.peakMB / c.tank.peakMB, "%.2f"), "",
+               num(double(c.huge.voxels) / double(c.tank.voxels), "%.2f"),
+               num(usPerVoxelSubstep(c.huge, c.frames) / usPerVoxelSubstep(c.tank, c.frames),
+                   "%.2f")});
+}
 
-    std::fprintf(out, "## Pressure CG to 1e-6 relative residual (|r|inf/|b|inf), liquid cube, "
-                      "open top\n\n");
-    std::fprintf(out, "| liquid cells | preconditioner | iterations | solve s | ns / iteration / "
-                      "cell |\n|---|---|---|---|---|\n");
+/// CG cost per preconditioner, against the floor the machine's bandwidth sets per iteration.
+void benchCg(Report& report, const BenchOptions& options, double bandwidthGBs)
+{
+    Table& t = report.table("Pressure CG to 1e-6 relative residual (|r|inf/|b|inf), liquid "
+                            "cube, open top",
+                            {"liquid cells", "preconditioner", "iterations", "solve s",
+                             "ns / iteration / cell", "bytes/iteration floor", "x floor"});
     std::vector<int> cubes{64};
     if (!options.quick) cubes.push_back(128);
     for (int n : cubes)
+        // TODO(mg): add "mg" once the preconditioner exists
         for (const char* pc : {"ic", "jacobi"}) {
+            report.progress("CG " + std::to_string(n) + "^3 " + pc);
             Simulation sim(liquidCube(n, pc));
             const FrameStats st = sim.advanceFrame();
-            const double perIt = st.pressureSolveSeconds /
-                                 std::max(1, st.pressureIterationsTotal) /
-                                 double(std::max<uint64_t>(1, st.pressureUnknowns)) * 1e9;
-            std::fprintf(out, "| %llu (%d^3) | %s | %d | %.2f | %.1f |\n",
-                         (unsigned long long)st.pressureUnknowns, n, pc,
-                         st.pressureIterationsTotal, st.pressureSolveSeconds, perIt);
-            std::fflush(out);
+            const uint64_t cells = std::max<uint64_t>(1, st.pressureUnknowns);
+            const double perIt = st.pressureSolveSeconds / std::max(1, st.pressureIterationsTotal);
+            const double bytes = pcgBytesPerIteration(st.pressureUnknowns);
+            const double floorSeconds = bandwidthGBs > 0 ? bytes / (bandwidthGBs * 1e9) : 0.0;
+            t.add({std::to_string(st.pressureUnknowns) + " (" + std::to_string(n) + "^3)", pc,
+                   integer(uint64_t(st.pressureIterationsTotal)),
+                   num(st.pressureSolveSeconds, "%.2f"), num(perIt / double(cells) * 1e9, "%.1f"),
+                   num(bytes, "%.3g"),
+                   floorSeconds > 0 ? num(perIt / floorSeconds, "%.1f") : Cell("")});
         }
-    std::fprintf(out, "\n");
+}
 
-    // The dam break's splash two-way coupled against the same run with spray off: the front
-    // hits the far wall near frame 12, so 16 frames.
-    const int splashFrames = 16;
-    std::fprintf(out, "## Two-way coupled splash: the dam break above, %d frames, spray "
-                      "\"two_way\" against \"off\"\n\n"
-                      "| cells across | spray | s/frame | spray particles (max) | advect %% | "
-                      "particle level set %% | project %% | SPH stages %% | share spray adds |\n"
-                      "|---|---|---|---|---|---|---|---|---|\n",
-                 splashFrames);
-    for (int n : sizes) {
-        const DamResult off = runDam(n, 1.0, splashFrames, true, "off");
-        const DamResult two = runDam(n, 1.0, splashFrames, true, "two_way");
+/// The dam break's splash two-way coupled against the same run with spray off: the front hits
+/// the far wall near frame 12, so 16 frames.
+void benchSplash(Report& report, const BenchOptions& options)
+{
+    const int frames = 16;
+    Table& t = report.table("Two-way coupled splash: the dam break above, " +
+                                std::to_string(frames) +
+                                " frames, spray \"two_way\" against \"off\"",
+                            {"cells across", "spray", "s/frame", "spray particles (max)",
+                             "advect %", "particle level set %", "project %", "SPH stages %",
+                             "share spray adds"});
+    for (int n : damSizes(options)) {
+        report.progress("splash " + std::to_string(n) + ", off and two_way");
+        const DamResult off = runDam(n, 1.0, frames, true, "off");
+        const DamResult two = runDam(n, 1.0, frames, true, "two_way");
         for (const DamResult* r : {&off, &two}) {
-            auto share = [&](const char* k) { return r->stageShare.count(k) ? r->stageShare.at(k) : 0.0; };
+            auto share = [&](const char* k) {
+                return r->stageShare.count(k) ? r->stageShare.at(k) : 0.0;
+            };
             const double sph = share("sphMove") + share("sphWeights") + share("sphRasterise") +
                                share("sphGather") + share("convertSpray") + share("foam");
-            std::fprintf(out, "| %d | %s | %.3f | %llu | %.0f | %.0f | %.0f | %.0f | %s |\n", n,
-                         r == &off ? "off" : "two_way", r->secondsPerFrame,
-                         (unsigned long long)r->spray, share("advect"),
-                         share("advectParticles") + share("correctLevelSet"),
-                         share("project") + share("coupledProject"), sph,
-                         r == &off ? "" : (std::to_string(int(std::lround(
-                                               100.0 * (two.secondsPerFrame / off.secondsPerFrame - 1)))) +
-                                           " %").c_str());
-            std::fflush(out);
+            t.add({integer(n), r == &off ? "off" : "two_way", num(r->secondsPerFrame, "%.3f"),
+                   integer(r->spray), num(share("advect"), "%.0f"),
+                   num(share("advectParticles") + share("correctLevelSet"), "%.0f"),
+                   num(share("project") + share("coupledProject"), "%.0f"), num(sph, "%.0f"),
+                   r == &off ? Cell("")
+                             : num(100.0 * (two.secondsPerFrame / off.secondsPerFrame - 1),
+                                   "%.0f %%")});
         }
     }
-    std::fprintf(out, "\n");
-    {
-        // Deep water: what one frame of a sea patch costs against its depth, whole and with
-        // liquid.active_depth (a band of 0.25 m, half the wavelength, under the level).
-        std::fprintf(out, "## Deep water: a 1 x 1 m patch of sea (2.5 cm cells, 0.5 m waves), one "
-                          "frame, per m^2 of surface\n\n"
-                          "| depth m | active_depth m | level-set voxels / m^2 | velocity faces / m^2 "
-                          "| pressure unknowns / m^2 | s/frame | state MB |\n"
-                          "|---|---|---|---|---|---|---|\n");
-        std::vector<double> depths{0.5, 1.0, 2.0};
-        if (!options.quick) depths.push_back(4.0);
-        for (double active : {0.0, 0.25})
-            for (double depth : depths) {
-                Simulation sim(seaPatch(depth, active));
-                const FrameStats st = sim.advanceFrame();
-                std::fprintf(out, "| %.1f | %s | %llu | %llu | %llu | %.3f | %.0f |\n", depth,
-                             active > 0 ? "0.25" : "whole", (unsigned long long)st.liquidVoxels,
-                             (unsigned long long)st.velocityVoxels,
-                             (unsigned long long)st.pressureUnknowns, st.wallSeconds,
-                             stateMemoryMB(sim.state()));
-                std::fflush(out);
-            }
-        std::fprintf(out, "\n");
-    }
-    {
-        // Diffuse SPH last: its blocks are the run's largest allocations, and a child process
-        // spawned after them would report the parent's peak memory as its own.
-        std::fprintf(out, "## Diffuse SPH: one substep, a block at 8 particles per cell (2 cm "
-                          "cells), no grid stages\n\n"
-                          "| particles | tank | particles/s | s/substep | weights s | rasterise s | "
-                          "solve s | gather s | move s | bytes/particle |\n"
-                          "|---|---|---|---|---|---|---|---|---|---|\n");
-        std::vector<std::pair<int, double>> cases{{50, 1.0}, {50, 2.0}};
-        if (!options.quick) cases.push_back({80, 1.0});
-        for (const auto& [n, scale] : cases) {
-            const SphBench r = runSph(n, scale);
-            auto st = [&](const char* k) { return r.stage.count(k) ? r.stage.at(k) : 0.0; };
-            std::fprintf(out, "| %.2fM | %s | %.3g | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.0f |\n",
-                         double(r.particles) / 1e6, scale > 1 ? "8x volume" : "tight",
-                         double(r.particles) / std::max(1e-9, r.secondsPerSubstep),
-                         r.secondsPerSubstep, st("sphWeights"), st("sphRasterise"),
-                         st("sphSolve"), st("sphGather"), st("sphMove"), r.bytesPerParticle);
-            std::fflush(out);
-        }
-    }
+}
 
+/// Deep water: what one frame of a sea patch costs against its depth, whole and with
+/// liquid.active_depth (a band of 0.25 m, half the wavelength, under the level).
+void benchDeepWater(Report& report, const BenchOptions& options)
+{
+    Table& t = report.table("Deep water: a 1 x 1 m patch of sea (2.5 cm cells, 0.5 m waves), one "
+                            "frame, per m^2 of surface",
+                            {"depth m", "active_depth m", "level-set voxels / m^2",
+                             "velocity faces / m^2", "pressure unknowns / m^2", "s/frame",
+                             "state MB"});
+    std::vector<double> depths{0.5, 1.0, 2.0};
+    if (!options.quick) depths.push_back(4.0);
+    for (double active : {0.0, 0.25})
+        for (double depth : depths) {
+            report.progress("deep water " + num(depth, "%.1f").text + " m" +
+                            (active > 0 ? ", active 0.25 m" : ""));
+            Simulation sim(seaPatch(depth, active));
+            const FrameStats st = sim.advanceFrame();
+            t.add({num(depth, "%.1f"), active > 0 ? "0.25" : "whole", integer(st.liquidVoxels),
+                   integer(st.velocityVoxels), integer(st.pressureUnknowns),
+                   num(st.wallSeconds, "%.3f"), num(stateMemoryMB(sim.state()), "%.0f")});
+        }
+}
+
+/// Diffuse SPH last: its blocks are the run's largest allocations, and a child process spawned
+/// after them would report the parent's peak memory as its own.
+void benchSph(Report& report, const BenchOptions& options)
+{
+    Table& t = report.table("Diffuse SPH: one substep, a block at 8 particles per cell (2 cm "
+                            "cells), no grid stages",
+                            {"particles", "tank", "particles/s", "s/substep", "weights s",
+                             "rasterise s", "solve s", "gather s", "move s", "bytes/particle"});
+    std::vector<std::pair<int, double>> cases{{50, 1.0}, {50, 2.0}};
+    if (!options.quick) cases.push_back({80, 1.0});
+    for (const auto& [n, scale] : cases) {
+        report.progress("SPH block " + std::to_string(n) + (scale > 1 ? ", 8x volume" : ""));
+        const SphBench r = runSph(n, scale);
+        auto st = [&](const char* k) { return r.stage.count(k) ? r.stage.at(k) : 0.0; };
+        Cell particles = num(double(r.particles) / 1e6, "%.2fM");
+        particles.value = uint64_t(r.particles);
+        t.add({particles, scale > 1 ? "8x volume" : "tight",
+               num(double(r.particles) / std::max(1e-9, r.secondsPerSubstep), "%.3g"),
+               num(r.secondsPerSubstep, "%.3f"), num(st("sphWeights"), "%.3f"),
+               num(st("sphRasterise"), "%.3f"), num(st("sphSolve"), "%.3f"),
+               num(st("sphGather"), "%.3f"), num(st("sphMove"), "%.3f"),
+               num(r.bytesPerParticle, "%.0f")});
+    }
+}
+
+} // namespace
+
+int runBenchmarks(const BenchOptions& options, std::FILE* out)
+{
+    Report report(out, options.json);
+    // The column's child runs first, while this process is small: exec keeps the parent's
+    // high-water mark in a spawned child's ru_maxrss, so later children would report our peak.
+    const ColumnRuns column = runColumns(options, report);
+    // Also starts TBB's workers, so the first peer run does not pay for it.
+    report.progress("STREAM triad");
+    const double bandwidthGBs = streamTriadGBs();
+
+    benchPeers(report, options);
+    printBandwidth(report, bandwidthGBs);
+    benchThreadScaling(report, options);
+    benchDamBreak(report, options);
+    benchSparseBox(report);
+    printColumns(report, column);
+    benchCg(report, options, bandwidthGBs);
+    benchSplash(report, options);
+    benchDeepWater(report, options);
+    benchSph(report, options);
+    report.finish();
     return 0;
 }
 

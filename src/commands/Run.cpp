@@ -82,6 +82,21 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
     }
     const int done = sim->state().frame;
     RunReport report(scene, scene.output.dir, options.resume ? done : -1);
+    if (!options.resume) {
+        // Parts under two cells thick are below the grid: say so, the run is not what the
+        // scene's shapes say at this resolution.
+        const double held = sim->state().initialVolumeHeld;
+        if (held >= 0 && std::abs(held - 1) > 0.1) {
+            char buf[300];
+            std::snprintf(buf, sizeof(buf),
+                          "liquid.initial: sampled at domain.voxel_size %g the level set held "
+                          "%.0f %% of the shapes' volume (parts under two cells thick); its "
+                          "surface was moved by up to half a cell to hold it",
+                          scene.domain.voxelSize, 100 * held);
+            report.addWarning(buf);
+            std::fprintf(stderr, "spindrift: warning: %s\n", buf);
+        }
+    }
     result.firstFrame = done + 1;
     result.lastFrame = done;
 

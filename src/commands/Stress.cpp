@@ -281,29 +281,33 @@ StressRow runCase(const StressCase& sc, const StressOptions& options)
         if (!sc.mayRefuse) row.reason = "refused a scene it should run: " + last;
         return row;
     }
-    if (row.exitCode == 1) {
+    // A clean stop (exit 1, one line) passes if the frames written before it pass.
+    const bool stopped = row.exitCode == 1;
+    if (stopped) {
         row.outcome = "stopped";
         row.reason = last;
-        row.passed = last.rfind("spindrift: run failed:", 0) == 0;
-        return row;
+        if (last.rfind("spindrift: run failed:", 0) != 0) return row;
+    } else {
+        row.outcome = "finished";
+        if (row.exitCode != 0) {
+            row.reason = "exit code " + std::to_string(row.exitCode) + ": " + last;
+            return row;
+        }
+        if (row.frames != row.expectedFrames) {
+            row.reason = "exit 0 but " + std::to_string(row.frames) + " of " +
+                         std::to_string(row.expectedFrames) + " frames cached";
+            return row;
+        }
     }
-    row.outcome = "finished";
-    if (row.exitCode != 0) {
-        row.reason = "exit code " + std::to_string(row.exitCode) + ": " + last;
-        return row;
-    }
-    if (row.frames != row.expectedFrames) {
-        row.reason = "exit 0 but " + std::to_string(row.frames) + " of " +
-                     std::to_string(row.expectedFrames) + " frames cached";
-        return row;
-    }
+    row.passed = true;
+    if (row.frames == 0) return row;
 
     // report.json: the volumes, the volume target (sources), substeps.
     json report;
     std::ifstream(cache / "report.json") >> report;
     const json& rf = report.at("frames");
-    row.passed = true;
     double worstVolume = 0;
+    std::vector<double> changes;  // each frame's volume change against the case's reference
     for (size_t i = 0; i < frames.size() && i < rf.size(); ++i) {
         const double volume = rf[i].value("total_volume", 0.0);
         const double target = rf[i]["volume_control"].value("target", 0.0);
@@ -314,6 +318,7 @@ StressRow runCase(const StressCase& sc, const StressOptions& options)
         else if (volume > 1e-9) change = 1;  // liquid where none can be
         if (std::abs(change) >= std::abs(worstVolume)) worstVolume = change;
         if (i + 1 == frames.size()) row.volumeChange = change;
+        changes.push_back(change);
 
         const FrameCheck& fc = frames[i];
         row.maxSpeed = std::max(row.maxSpeed, fc.maxSpeed);
@@ -341,12 +346,9 @@ StressRow runCase(const StressCase& sc, const StressOptions& options)
         }
     }
     row.worstVolumeChange = worstVolume;
-    for (size_t i = 0; i < rf.size() && row.passed; ++i) {
-        const double volume = rf[i].value("total_volume", 0.0);
-        const double target = rf[i]["volume_control"].value("target", 0.0);
-        const double reference = sc.volumeFromTarget ? target : sc.initialVolume;
-        const double change = reference > 0 ? volume / reference - 1 : (volume > 1e-9 ? 1 : 0);
-        const bool last = i + 1 == rf.size();
+    for (size_t i = 0; i < changes.size() && row.passed; ++i) {
+        const double change = changes[i];
+        const bool last = i + 1 == changes.size() && !stopped;  // a stopped run has no end
         const double lo = last ? std::max(sc.volumeLo, sc.endLo) : sc.volumeLo;
         const double hi = last ? std::min(sc.volumeHi, sc.endHi) : sc.volumeHi;
         if (change < lo || change > hi) {

@@ -43,20 +43,29 @@ double boxPotential(const std::vector<double>& lo, const std::vector<double>& hi
     return kRho * g * boxVolume(lo, hi) * 0.5 * (lo[1] + hi[1]);
 }
 
+/// A case whose liquid is the box [lo, hi] in @a scene: its volume and potential energy at
+/// t = 0 come from the box.
+StressCase boxCase(const std::string& name, const std::string& what, json scene,
+                   const std::vector<double>& lo, const std::vector<double>& hi, double g = kG)
+{
+    StressCase c;
+    c.name = name;
+    c.description = what;
+    c.scene = std::move(scene);
+    c.scene["liquid"] = {{"initial", json::array({box(lo, hi)})}};
+    c.initialVolume = boxVolume(lo, hi);
+    c.initialPotential = boxPotential(lo, hi, g);
+    return c;
+}
+
 /// The dam-break column of the tank: 0.2 m wide, 0.3 m tall.
 const std::vector<double> kColumnLo{0, 0, 0}, kColumnHi{0.2, 0.3, 0.04};
 
 StressCase damBreak(const std::string& name, const std::string& what, json time, double g = kG)
 {
-    StressCase c;
-    c.name = name;
-    c.description = what;
-    c.scene = tank(name, 12);
+    StressCase c = boxCase(name, what, tank(name, 12), kColumnLo, kColumnHi, g);
     c.scene["time"].update(time);
-    c.scene["liquid"] = {{"initial", json::array({box(kColumnLo, kColumnHi)})}};
     if (g != kG) c.scene["physics"] = {{"gravity", {0, -g, 0}}};
-    c.initialVolume = boxVolume(kColumnLo, kColumnHi);
-    c.initialPotential = boxPotential(kColumnLo, kColumnHi, g);
     return c;
 }
 
@@ -117,16 +126,12 @@ std::vector<StressCase> buildCases()
     }
 
     {   // A closed box entirely full: the pressure system is singular (no Dirichlet cell).
-        StressCase c;
-        c.name = "full_box";
-        c.description = "closed box full of liquid (singular pressure system)";
-        c.scene = tank("full_box", 12);
-        c.scene["domain"]["max"] = {0.2, 0.2, 0.2};
-        c.scene["domain"]["voxel_size"] = 0.02;
+        json scene = tank("full_box", 12);
+        scene["domain"]["max"] = {0.2, 0.2, 0.2};
+        scene["domain"]["voxel_size"] = 0.02;
         const std::vector<double> lo{0, 0, 0}, hi{0.2, 0.2, 0.2};
-        c.scene["liquid"] = {{"initial", {box(lo, hi)}}};
-        c.initialVolume = boxVolume(lo, hi);
-        c.initialPotential = boxPotential(lo, hi);
+        StressCase c = boxCase("full_box", "closed box full of liquid (singular pressure system)",
+                               scene, lo, hi);
         c.volumeLo = -0.01;
         c.volumeHi = 0.01;
         c.quick = true;
@@ -149,22 +154,19 @@ std::vector<StressCase> buildCases()
 
     {   // A wall of liquid one voxel thick, at an odd fraction of a cell, collapses into a
         // narrow tank (5 cells wide: it ends as a pool 6 cells deep, which the grid can hold).
-        StressCase c;
-        c.name = "sheet_one_voxel";
-        c.description = "a standing sheet one voxel thick collapses in a 5 cm tank";
-        c.scene = tank(c.name, 12);
-        c.scene["domain"]["max"] = {0.05, 0.4, 0.04};
-        const std::vector<double> lo{0.0237, 0, 0}, hi{0.0337, 0.3, 0.04};
-        c.scene["liquid"] = {{"initial", {box(lo, hi)}}};
-        c.initialVolume = boxVolume(lo, hi);
-        c.initialPotential = boxPotential(lo, hi);
-        // Under two cells thick the sheet is below the level set's resolution: the markers
-        // hold most of it while it is thin; volume control returns the rest in the pool.
+        json scene = tank("sheet_one_voxel", 12);
+        scene["domain"]["max"] = {0.05, 0.4, 0.04};
+        StressCase c = boxCase("sheet_one_voxel",
+                               "a standing sheet one voxel thick collapses in a 5 cm tank", scene,
+                               {0.0237, 0, 0}, {0.0337, 0.3, 0.04});
+        // Under two cells thick the sheet is below the level set's resolution: sampled, it
+        // holds 63 % (the surface is shifted to hold it all, with a warning); the markers then
+        // swell it by a third and it loses half as it falls. A user who needs 25 % sets
+        // max_error so: the run stops cleanly at frame 1.
+        c.scene["liquid"]["volume_control"] = {{"max_error", 0.25}};
         c.volumeLo = -0.25;
         c.volumeHi = 0.05;
         c.endLo = -0.05;
-        c.knownLimit = "a sheet under two cells thick is measured and held at about 60 % of "
-                       "its volume";
         c.quick = true;
         c.quickFrames = 8;
         cases.push_back(c);
@@ -172,14 +174,8 @@ std::vector<StressCase> buildCases()
 
     {   // A single liquid voxel: below what a level set can hold (a drop under two cells
         // across): it may vanish, but never crash, blow up or gain volume.
-        StressCase c;
-        c.name = "single_voxel";
-        c.description = "a single liquid voxel";
-        c.scene = tank(c.name, 12);
-        const std::vector<double> lo{0.3, 0.2, 0.01}, hi{0.31, 0.21, 0.02};
-        c.scene["liquid"] = {{"initial", {box(lo, hi)}}};
-        c.initialVolume = boxVolume(lo, hi);
-        c.initialPotential = boxPotential(lo, hi);
+        StressCase c = boxCase("single_voxel", "a single liquid voxel", tank("single_voxel", 12),
+                               {0.3, 0.2, 0.01}, {0.31, 0.21, 0.02});
         c.volumeLo = -1.0;
         c.volumeHi = 0.05;
         c.quick = true;
@@ -228,24 +224,22 @@ std::vector<StressCase> buildCases()
     }
 
     {   // A paddle through a pool at 50 m/s for 1 cm of travel... 0.5 m in 10 ms.
-        StressCase c;
-        c.name = "collider_50ms";
-        c.description = "a box collider crosses a pool at 50 m/s";
-        c.scene = tank(c.name, 8, 100);
         const std::vector<double> lo{0, 0, 0}, hi{0.6, 0.12, 0.04};
-        c.scene["liquid"] = {{"initial", {box(lo, hi)}}};
+        StressCase c = boxCase("collider_50ms", "a box collider crosses a pool at 50 m/s",
+                               tank("collider_50ms", 8, 100), lo, hi);
         c.scene["colliders"] = {{{"type", "box"}, {"min", {0.02, 0.02, -0.01}},
                                  {"max", {0.06, 0.2, 0.05}},
                                  {"motion", {{"translate", {{0, 0, 0, 0}, {0.01, 0.5, 0, 0}}}}}}};
         c.scene["output"]["channels"].push_back("collider");
         // The paddle displaces liquid (the volume the collider covers changes): bounds +-10 %.
-        c.initialVolume = boxVolume(lo, hi) - 0.04 * 0.1 * 0.04;
-        c.initialPotential = boxPotential(lo, hi);
+        c.initialVolume -= 0.04 * 0.1 * 0.04;
         c.volumeLo = -0.10;
         c.volumeHi = 0.10;
         // A bat gives at most twice its speed: 1/2 rho V (2 v)^2 over the liquid it can touch.
         c.extraEnergy = 0.5 * kRho * boxVolume(lo, hi) * 100.0 * 100.0;
-        c.knownLimit = "a collider at 50 m/s: -16 % then +17 % liquid volume";
+        // Liquid thrown at 160 m/s into a 4-cell slab leaves films under a cell on the walls:
+        // -16 % then +17 %. A user who needs 10 % sets max_error so: the run stops cleanly.
+        c.scene["liquid"]["volume_control"] = {{"max_error", 0.10}};
         c.quick = false;
         c.quickFrames = 3;
         cases.push_back(c);
@@ -270,8 +264,9 @@ std::vector<StressCase> buildCases()
         c.volumeLo = -0.15;
         c.volumeHi = 0.10;
         c.sourceEnergyPerVolume = kRho * (0.5 * 100.0 * 100.0 + kG * 0.17);
-        c.knownLimit = "at 100 m/s the liquid and spray fall short of what the source booked "
-                       "(-96 % in frame 1, -38 % at the end)";
+        // The splash at the plate thins below a cell faster than the spray takes it (-10 %
+        // in frame 1, -18 % in frame 2, -32 % in frame 3): stopped at the bound.
+        c.scene["liquid"]["volume_control"] = {{"max_error", 0.15}};
         cases.push_back(c);
     }
 

@@ -7,6 +7,8 @@
 /// depends on test code.
 #include "commands/SweepCases.h"
 
+#include "core/Measures.h"
+
 #include <spindrift/Scene.h>
 #include <spindrift/Simulation.h>
 #include <spindrift/Verify.h>
@@ -231,42 +233,12 @@ double maxLiquidVelocity(const SimState& s)
     return m;
 }
 
-/// Height above domain.min of the free surface in cell column (i, k): the highest zero crossing
-/// of phi, linear between cell centres.
-double surfaceHeight(const SimState& s, int i, int k)
-{
-    auto acc = s.surface->getConstAccessor();
-    const double dx = s.voxelSize();
-    for (int j = s.cells.y() - 1; j > 0; --j) {
-        const float hi = acc.getValue(openvdb::Coord(i, j, k));
-        const float lo = acc.getValue(openvdb::Coord(i, j - 1, k));
-        if (lo < 0 && hi >= 0) return (j - 1 + 0.5 + lo / (lo - hi)) * dx;
-    }
-    return acc.getValue(openvdb::Coord(i, 0, k)) < 0 ? s.cells.y() * dx : 0.0;
-}
-
-/// Replace the liquid with the region under y = height(x) (m above domain.min), as a narrow
-/// band of vertical distances (|grad phi| ~ 1 for gentle slopes), and reseed the markers about
-/// it: makeInitialState seeded them about the box the scene holds.
+/// The liquid under y = height(x), its markers reseeded about it (makeInitialState seeded
+/// them about the box the scene holds) and volume control holding it, not the box.
 void setSurfaceFromHeight(SimState& s, const Scene& scene,
                           const std::function<double(double)>& height)
 {
-    const double dx = s.voxelSize();
-    auto grid = openvdb::FloatGrid::create(s.surface->background());
-    grid->setTransform(s.xform->copy());
-    grid->setGridClass(openvdb::GRID_LEVEL_SET);
-    grid->setName("surface");
-    auto acc = grid->getAccessor();
-    const float bg = grid->background();
-    for (int i = -1; i <= s.cells.x(); ++i)
-        for (int k = -1; k <= s.cells.z(); ++k)
-            for (int j = -1; j <= s.cells.y(); ++j) {
-                const float d = float((j + 0.5) * dx - height((i + 0.5) * dx));
-                if (std::abs(d) < bg) acc.setValue(openvdb::Coord(i, j, k), d);
-                else if (d < 0) acc.setValueOff(openvdb::Coord(i, j, k), -bg);
-            }
-    openvdb::tools::signedFloodFill(grid->tree());
-    s.surface = grid;
+    spindrift::setSurfaceFromHeight(s, height);
     s.particles = ParticleSet{};
     if (scene.pls.enabled) {
         seedMarkers(*s.surface, s.cellBox(), s.particles, PlsSettings::fromScene(scene), 0,
@@ -274,21 +246,6 @@ void setSurfaceFromHeight(SimState& s, const Scene& scene,
         s.particles.sortByLeaf(*s.xform);
     }
     s.volumeTarget = liquidVolume(s); // volume control holds this liquid, not the box's
-}
-
-/// Distance of the surge front from the back wall: the largest x of liquid in the floor cells.
-double frontPosition(const SimState& s)
-{
-    auto phi = s.surface->getConstAccessor();
-    const double dx = s.voxelSize();
-    double front = 0;
-    for (int k = 0; k < s.cells.z(); ++k)
-        for (int i = 0; i < s.cells.x() - 1; ++i) {
-            const float a = phi.getValue(openvdb::Coord(i, 0, k));
-            const float b = phi.getValue(openvdb::Coord(i + 1, 0, k));
-            if (a < 0 && b >= 0) front = std::max(front, (i + 0.5 + a / (a - b)) * dx);
-        }
-    return front;
 }
 
 /// (T, Z) rows of a tests/data CSV (lines starting with '#' and the header skipped).
@@ -452,17 +409,11 @@ Measures runSphTargeting(const Scene& scene)
     const SimState& s = sim.state();
     if (!s.sph.weight) throw std::runtime_error("sph_targeting: the run built no SPH weights");
     // Mean W over the cells within kCoreRadius of the block's centre, away from its edges.
-    const openvdb::Vec3d c = s.xform->worldToIndex(openvdb::Vec3d(0.5, 0.5, 0.5));
-    const double radius = kCoreRadius / s.voxelSize();
-    double sum = 0;
-    int n = 0;
-    for (auto it = s.sph.weight->cbeginValueOn(); it; ++it)
-        if ((it.getCoord().asVec3d() - c).length() <= radius) {
-            sum += *it;
-            ++n;
-        }
-    if (n == 0) throw std::runtime_error("sph_targeting: no particles left in the core");
-    const double ratio = sum / n / scene.spray.targetParticlesPerCell;
+    const CoreDensity core = coreDensity(s, scene.spray.targetParticlesPerCell, {0.5, 0.5, 0.5},
+                                         kCoreRadius / s.voxelSize());
+    if (core.cells == 0) throw std::runtime_error("sph_targeting: no particles left in the core");
+    const double ratio = core.ratio;
+    const int n = core.cells;
     const double target = scene.spray.targetDensity.value;
     Measures m;
     m.errors = {{"density_error", std::abs(ratio / target - 1)}};

@@ -55,6 +55,76 @@ void setOceanVelocity(SimState& s, const OceanSpec& ocean)
 
 } // namespace
 
+double exactInitialVolume(const Scene& scene)
+{
+    const DomainSpec& d = scene.domain;
+    if (!scene.colliders.empty() || scene.liquid.initial.empty()) return -1;
+    const BBoxd domain(Vec3d(d.min[0], d.min[1], d.min[2]), Vec3d(d.max[0], d.max[1], d.max[2]));
+    std::vector<BBoxd> bounds;
+    double exact = 0;
+    for (const ShapeSpec& shape : scene.liquid.initial) {
+        BBoxd b;
+        if (shape.type == ShapeSpec::Type::Box) {
+            b = BBoxd(Vec3d(shape.min[0], shape.min[1], shape.min[2]),
+                      Vec3d(shape.max[0], shape.max[1], shape.max[2]));
+            b.min() = maxComponent(b.min(), domain.min());
+            b.max() = minComponent(b.max(), domain.max());
+            if (!b.isSorted()) continue;  // outside the domain: no liquid
+            exact += b.volume();
+        } else if (shape.type == ShapeSpec::Type::Sphere) {
+            const Vec3d c(shape.center[0], shape.center[1], shape.center[2]);
+            b = BBoxd(c - Vec3d(shape.radius), c + Vec3d(shape.radius));
+            if (!domain.isInside(b)) return -1;
+            exact += 4.0 / 3.0 * M_PI * std::pow(shape.radius, 3);
+        } else {
+            return -1;
+        }
+        for (const BBoxd& other : bounds)
+            if (other.hasOverlap(b)) return -1;
+        bounds.push_back(b);
+    }
+    return exact > 0 ? exact : -1;
+}
+
+namespace {
+
+/// Move the band's surface out by @a shift (m, negative: in).
+FloatGrid::Ptr shiftedSurface(const FloatGrid& surface, double shift)
+{
+    FloatGrid::Ptr g = surface.deepCopy();
+    tree::LeafManager<FloatTree> leaves(g->tree());
+    leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
+        for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(float(*it - shift));
+    });
+    return g;
+}
+
+/// Shift the initial surface by the fraction of a cell (at most half) that makes it hold the
+/// shapes' exact volume, when its samples miss more than 1 % of it: sampled at cell centres, a
+/// sheet one cell thick holds 63 % of itself, and volume control would hold that, or push the
+/// rest in at its fastest rate (kinetic energy from nowhere). Resolved shapes (edges and
+/// corners rounded by a tenth of a percent) are left as sampled. Bisection: the measured volume
+/// grows with the shift in steps of 1/64 of a cell, which stall a secant. Returns the share
+/// held before.
+double holdExactVolume(SimState& s, double exact)
+{
+    const double held = liquidVolume(s) / exact;
+    if (std::abs(held - 1) <= 0.01) return held;
+    const FloatGrid::Ptr original = s.surface;
+    const double dx = s.voxelSize();
+    double lo = held < 1 ? 0 : -0.5 * dx, hi = held < 1 ? 0.5 * dx : 0;
+    for (int k = 0; k < 12; ++k) {  // 2^-12 of half a cell: below the measure's steps
+        const double mid = 0.5 * (lo + hi);
+        s.surface = shiftedSurface(*original, mid);
+        (liquidVolume(s) < exact ? lo : hi) = mid;
+    }
+    s.surface = shiftedSurface(*original, 0.5 * (lo + hi));
+    s.surface->setName("surface");
+    return held;
+}
+
+} // namespace
+
 SimState makeInitialState(const Scene& scene)
 {
     openvdb::initialize();  // registers the grid and attribute types the cache writes
@@ -97,6 +167,8 @@ SimState makeInitialState(const Scene& scene)
     outsideBeyond(s.surface->tree(), s.cellBox());
     s.surface->setName("surface");
     placeColliders(scene, s, 0.0);
+    if (const double exact = exactInitialVolume(scene); exact > 0)
+        s.initialVolumeHeld = holdExactVolume(s, exact);
 
     s.velocity = makeVelocityGrid(*s.xform);
     fitVelocityTopology(s, extrapolationCells(scene));

@@ -127,10 +127,11 @@ namespace {
 VolumeControlSpec parseVolumeControl(const Json& liquid)
 {
     const std::string path = "liquid.volume_control";
-    const Json& j = getObject("liquid", liquid, "volume_control", {"enabled", "time_constant"});
+    const Json& j = getObject("liquid", liquid, "volume_control", {"enabled", "time_constant", "max_error"});
     VolumeControlSpec v;
     v.enabled = getBool(path, j, "enabled", v.enabled);
     v.timeConstant = getNumber(path, j, "time_constant", v.timeConstant, kPositive);
+    v.maxError = getNumber(path, j, "max_error", v.maxError, kNonNegative);
     return v;
 }
 
@@ -298,7 +299,8 @@ Json liquidToJson(const LiquidSpec& l)
             {"sources", timedShapesToJson(l.sources, true)},
             {"sinks", timedShapesToJson(l.sinks, false)},
             {"volume_control", {{"enabled", l.volumeControl.enabled},
-                                {"time_constant", l.volumeControl.timeConstant}}},
+                                {"time_constant", l.volumeControl.timeConstant},
+                                {"max_error", l.volumeControl.maxError}}},
             {"active_depth", l.activeDepth}};
 }
 
