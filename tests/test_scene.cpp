@@ -396,7 +396,7 @@ TEST(SceneRoundTrip, SceneToJsonFillsInDefaultsAndAbsolutePaths)
                             "\"frames\": 48", "\"max_substeps\": 20", "\"density\": 1000",
                             "\"velocity_advection\": \"maccormack\"", "\"maccormack_band\": 3",
                             "\"pressure_tolerance\": 1e-06", "\"pressure_max_iterations\": 2000",
-                            "\"preconditioner\": \"jacobi\"", "\"extrapolation_cells\": 0",
+                            "\"preconditioner\": \"mg\"", "\"cfl\": 1", "\"extrapolation_cells\": 0",
                             "\"initial\": []", "\"colliders\": []", "\"coupling\": \"off\"",
                             "\"compression\": \"blosc\""}) {
         EXPECT_NE(text.find(key), std::string::npos) << key << " missing in\n" << text;
@@ -552,7 +552,7 @@ TEST(SceneErrors, BadEnumValueListsChoices)
               R"(solver.velocity_advection: expected one of "maccormack", "semi_lagrangian", )"
               R"(got "rk4")");
     EXPECT_EQ(errorOf(R"({"solver": {"preconditioner": 1}})"),
-              R"(solver.preconditioner: expected one of "ic", "jacobi", got 1)");
+              R"(solver.preconditioner: expected one of "ic", "mg", "jacobi", got 1)");
     EXPECT_EQ(errorOf(R"({"spray": {"coupling": "oneway"}})"),
               R"(spray.coupling: expected one of "off", "sph_only", "one_way", "two_way", got "oneway")");
     EXPECT_EQ(errorOf(R"({"output": {"compression": "gzip"}})"),

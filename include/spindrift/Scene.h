@@ -102,6 +102,8 @@ struct DomainSpec {
 struct TimeSpec {
     double fps = 24;
     int frames = 48;
+    /// CFL 2 gives the dam break's front and volume in 0.65x the time (`spindrift sweep`), but
+    /// still water then moves at 4.7e-3 m/s (1.3e-3 at CFL 1): 1 until that is understood.
     double cfl = 1.0;
     int maxSubsteps = 20;
     /// Hard ceiling on any substep's CFL: substeps are raised past max_substeps to keep it, and
@@ -127,10 +129,11 @@ struct SolverSpec {
     int maccormackBand = 3;          ///< cells near interface/colliders that fall back to SL
     double pressureTolerance = 1e-6; ///< relative residual (inf-norm) of the pressure solve
     int pressureMaxIterations = 2000;
-    enum class Preconditioner { IncompleteCholesky, Jacobi };
-    /// Jacobi by measurement: IC(0) needs half the iterations but its triangular solves are
-    /// serial, so Jacobi solves faster on 2+ cores (see `spindrift bench`).
-    Preconditioner preconditioner = Preconditioner::Jacobi;
+    /// mg: a multigrid V-cycle (MGPCG, core/Multigrid.h); ic: IC(0); jacobi: the diagonal.
+    enum class Preconditioner { IncompleteCholesky, Jacobi, Multigrid };
+    /// Multigrid by measurement (`spindrift bench`): 13 iterations at 64^3 where Jacobi takes
+    /// 256, half the time; IC(0)'s triangular solves are serial.
+    Preconditioner preconditioner = Preconditioner::Multigrid;
     int extrapolationCells = 0;      ///< 0 = automatic: ceil(cfl) + 2
 };
 

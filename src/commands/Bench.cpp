@@ -436,9 +436,15 @@ double streamTriadGBs()
 /// index), and about 10 vector streams of 8 bytes pass through the product's input and output,
 /// the preconditioner, the axpys and the dot products. A model to adjust (a matrix-free or
 /// single-precision solver moves less), not a measurement.
-double pcgBytesPerIteration(uint64_t n)
+double pcgBytesPerIteration(uint64_t n, bool multigrid)
 {
-    return double(n) * (7 * (8 + 4) + 10 * 8);
+    const double cg = 7 * (8 + 4) + 10 * 8;
+    if (!multigrid) return double(n) * cg;
+    // The V-cycle on each level: four Gauss-Seidel half-sweeps and a residual, each reading the
+    // level's CSR rows (7 x 12 bytes) and three vectors; restriction and prolongation about four
+    // more vector streams. Each coarser level has an eighth of the cells: x 8/7.
+    const double level = 3 * (7 * 12 + 3 * 8) + 4 * 8;
+    return double(n) * (cg + level * 8.0 / 7.0);
 }
 
 /// The peer comparison's case: a 1 m cube tank walled on all six sides, a 0.25 x 0.5 x 1 m dam
@@ -719,16 +725,17 @@ void benchCg(Report& report, const BenchOptions& options, double bandwidthGBs)
                             {"liquid cells", "preconditioner", "iterations", "solve s",
                              "ns / iteration / cell", "bytes/iteration floor", "x floor"});
     std::vector<int> cubes{64};
-    if (!options.quick) cubes.push_back(128);
+    if (!options.quick) cubes.insert(cubes.end(), {128, 256});
     for (int n : cubes)
-        // TODO(mg): add "mg" once the preconditioner exists
-        for (const char* pc : {"ic", "jacobi"}) {
+        for (const char* pc : {"mg", "ic", "jacobi"}) {
+            if (n > 128 && std::string(pc) != "mg") continue;  // minutes each: mg only
             report.progress("CG " + std::to_string(n) + "^3 " + pc);
             Simulation sim(liquidCube(n, pc));
             const FrameStats st = sim.advanceFrame();
             const uint64_t cells = std::max<uint64_t>(1, st.pressureUnknowns);
             const double perIt = st.pressureSolveSeconds / std::max(1, st.pressureIterationsTotal);
-            const double bytes = pcgBytesPerIteration(st.pressureUnknowns);
+            const double bytes =
+                pcgBytesPerIteration(st.pressureUnknowns, std::string(pc) == "mg");
             const double floorSeconds = bandwidthGBs > 0 ? bytes / (bandwidthGBs * 1e9) : 0.0;
             t.add({std::to_string(st.pressureUnknowns) + " (" + std::to_string(n) + "^3)", pc,
                    integer(uint64_t(st.pressureIterationsTotal)),

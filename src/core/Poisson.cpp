@@ -5,6 +5,7 @@
 
 #include "core/Boundary.h"
 #include "core/Fields.h"
+#include "core/Multigrid.h"
 
 #include <openvdb/tools/Prune.h>
 
@@ -127,14 +128,17 @@ void fixNeumannBodies(Matrix& A, Vector& b, const std::vector<uint8_t>& dirichle
 }
 
 math::pcg::State solvePoisson(const Matrix& A, const Vector& b, Vector& q,
-                              const SolverSpec& solver)
+                              const SolverSpec& solver, const Int32Tree& index)
 {
     math::pcg::State term = math::pcg::terminationDefaults<double>();
     term.iterations = solver.pressureMaxIterations;
     term.relativeError = solver.pressureTolerance;
     term.absoluteError = 1e-12;
     std::unique_ptr<math::pcg::Preconditioner<double>> precond;
-    if (solver.preconditioner == SolverSpec::Preconditioner::IncompleteCholesky) {
+    if (solver.preconditioner == SolverSpec::Preconditioner::Multigrid) {
+        precond = std::make_unique<MultigridPreconditioner>(A, index);
+        if (!precond->isValid()) precond.reset();
+    } else if (solver.preconditioner == SolverSpec::Preconditioner::IncompleteCholesky) {
         precond = std::make_unique<math::pcg::IncompleteCholeskyPreconditioner<Matrix>>(A);
         if (!precond->isValid()) precond.reset();
     }

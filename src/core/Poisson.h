@@ -89,9 +89,11 @@ void fixNeumannBodies(PoissonMatrix& A, PoissonVector& b, const std::vector<uint
 openvdb::FloatTree::Ptr pressureInPascal(const PoissonVector& q, const openvdb::Int32Tree& index,
                                          double density, double dx, double dt);
 
-/// PCG to the scene's tolerance with its preconditioner (IC(0) or Jacobi); continues past
-/// pcg::solve's early stop on a growing residual. @a q holds the initial guess.
+/// PCG to the scene's tolerance with its preconditioner (multigrid, IC(0) or Jacobi); continues
+/// past pcg::solve's early stop on a growing residual. @a q holds the initial guess; @a index
+/// gives each row's cell (multigrid coarsens by cells).
 openvdb::math::pcg::State solvePoisson(const PoissonMatrix& A, const PoissonVector& b,
-                                       PoissonVector& q, const SolverSpec& solver);
+                                       PoissonVector& q, const SolverSpec& solver,
+                                       const openvdb::Int32Tree& index);
 
 } // namespace spindrift

@@ -581,7 +581,7 @@ void projectAir(SimState& s, const Settings& st, Workspace& ws)
     // An air pocket sealed by liquid and walls has no p = 0 face.
     fixNeumannBodies(A, b, dirichlet);
     PoissonVector q{Index32(n), 0.0};
-    const math::pcg::State state = solvePoisson(A, b, q, st.solver);
+    const math::pcg::State state = solvePoisson(A, b, q, st.solver, *index);
     ws.iterations = state.iterations;
     ws.residual = state.relativeError;
     ws.converged = state.success;

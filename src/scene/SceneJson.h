@@ -107,6 +107,7 @@ inline constexpr Named<SolverSpec::Advection> kAdvectionNames[] = {
     {"semi_lagrangian", SolverSpec::Advection::SemiLagrangian}};
 inline constexpr Named<SolverSpec::Preconditioner> kPreconditionerNames[] = {
     {"ic", SolverSpec::Preconditioner::IncompleteCholesky},
+    {"mg", SolverSpec::Preconditioner::Multigrid},
     {"jacobi", SolverSpec::Preconditioner::Jacobi}};
 inline constexpr Named<SpraySpec::Coupling> kCouplingNames[] = {
     {"off", SpraySpec::Coupling::Off},

@@ -130,7 +130,7 @@ void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt
     fixNeumannBodies(A, b, dirichlet);
     PoissonVector q(Index32(n), 0.0);
     const auto t0 = std::chrono::steady_clock::now();
-    const math::pcg::State res = solvePoisson(A, b, q, scene.solver);
+    const math::pcg::State res = solvePoisson(A, b, q, scene.solver, *index);
     diag.pressureSolveSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     diag.pressureUnknowns = n;

@@ -68,7 +68,7 @@ void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
                          tree::ValueAccessor<const Int32Tree>(*index)};
         });
         fixNeumannBodies(A, b, dirichlet);
-        const math::pcg::State res = solvePoisson(A, b, q, scene.solver);
+        const math::pcg::State res = solvePoisson(A, b, q, scene.solver, *index);
         s.sph.iterations = res.iterations;
         if (!q.isFinite())
             throw SimulationError("the SPH pressure solve produced NaN (" + std::to_string(n) +

@@ -66,7 +66,7 @@ public:
 
         Vector q{Index32(n), 0.0};
         const auto t0 = std::chrono::steady_clock::now();
-        const math::pcg::State st = solvePoisson(A, b, q, mScene.solver);
+        const math::pcg::State st = solvePoisson(A, b, q, mScene.solver, *index);
         ctx.diag.pressureSolveSeconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         ctx.diag.pressureUnknowns = n;
