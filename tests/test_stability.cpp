@@ -6,6 +6,7 @@
 
 #include "core/Fields.h"
 
+#include <spindrift/Cache.h>
 #include <spindrift/Scene.h>
 #include <spindrift/Simulation.h>
 
@@ -180,4 +181,15 @@ TEST(VolumeGuard, StopsOnTheFirstFrameWhoseVolumeIsOffTargetByMoreThanMaxError)
                   0u) << what;
         EXPECT_NE(what.find("liquid.volume_control.max_error 0.45"), std::string::npos) << what;
     }
+}
+
+TEST(VolumeGuard, RaisingMaxErrorResumesTheStoppedRun)
+{
+    // The guard changes no physics: a checkpoint written under one max_error resumes under
+    // another (the stopped run's advice), while any physical key still refuses it.
+    const Scene a = sheetScene(0.25), b = sheetScene(0);
+    EXPECT_EQ(sceneFingerprint(a), sceneFingerprint(b));
+    Scene c = a;
+    c.liquid.volumeControl.timeConstant *= 2;
+    EXPECT_NE(sceneFingerprint(a), sceneFingerprint(c));
 }

@@ -42,6 +42,7 @@ std::string sceneFingerprint(const Scene& scene)
 {
     Scene s = scene;
     s.time.frames = 1;  // extending a run must not invalidate its checkpoint
+    s.liquid.volumeControl.maxError = 0;  // the guard stops a run; raising it must resume it
     s.output = OutputSpec();
     s.sourceFile.clear();
     s.baseDir.clear();
