@@ -361,11 +361,14 @@ struct VolumeHistory {
     uint64_t removed = 0;
 };
 
-/// The default scene (80 x 40 x 20 cells of 2 cm) for 48 frames, the particle level set and
-/// volume control on or off.
+/// The default scene for 48 frames, the particle level set and volume control on or off, half as
+/// deep (80 x 40 x 10 cells of 2 cm instead of 20): the column spans the tank's depth between two
+/// slip walls, so the flow is the same across z and half the depth halves the test's time.
 VolumeHistory damBreakVolumes(bool pls, bool volumeControl)
 {
     Scene scene = loadScene(std::string(SPINDRIFT_SOURCE_DIR) + "/scenes/dam_break.json");
+    scene.domain.max[2] *= 0.5;
+    for (auto& s : scene.liquid.initial) s.max[2] = std::min(s.max[2], scene.domain.max[2]);
     scene.pls.enabled = pls;
     scene.liquid.volumeControl.enabled = volumeControl;
     Simulation sim(scene);
@@ -390,13 +393,13 @@ VolumeHistory damBreakVolumes(bool pls, bool volumeControl)
 
 TEST(DamBreak, DefaultSceneHoldsItsVolumeWithinTwoPercentOverTwoSeconds)
 {
-    // The shipped scene as a user runs it: particle level set and volume control on. Measured:
-    // within 1.4 % at every frame (the worst as the returning wave breaks, near frame 28).
+    // The shipped scene's settings: particle level set and volume control on. Measured: within
+    // 1.2 % at every frame (1.4 % at full depth; the worst as the returning wave breaks).
     const Scene scene = loadScene(std::string(SPINDRIFT_SOURCE_DIR) + "/scenes/dam_break.json");
     ASSERT_TRUE(scene.pls.enabled) << "the particle level set is on by default";
     ASSERT_TRUE(scene.liquid.volumeControl.enabled) << "volume control is on by default";
     const VolumeHistory h = damBreakVolumes(true, true);
-    EXPECT_NEAR(h.initial, 0.4 * 0.4 * 0.4, 0.01 * 0.064) << "the column's exact volume";
+    EXPECT_NEAR(h.initial, 0.4 * 0.4 * 0.2, 0.01 * 0.032) << "the column's exact volume";
     EXPECT_LT(h.worst, 0.02);
     EXPECT_NEAR(h.finalTarget, h.initial, 1e-3 * h.initial)
         << "the tank is tall enough that no water leaves through its open top";
@@ -405,9 +408,10 @@ TEST(DamBreak, DefaultSceneHoldsItsVolumeWithinTwoPercentOverTwoSeconds)
 
 TEST(DamBreak, ParticleLevelSetAloneHalvesThePlainLevelSetsLoss)
 {
-    // Without volume control. Measured: PLS within 1 % through the first second (the surge and
-    // the run-up at the far wall), 8 % lost by 2 s as the wave breaks into sheets thinner than
-    // the 2 cm cells; the plain level set loses 16 %.
+    // Without volume control. Measured at half depth (full depth in brackets): PLS within 1.5 %
+    // (1 %) through the first second (the surge and the run-up at the far wall), 7 % (8 %) lost
+    // by 2 s as the wave breaks into sheets thinner than the 2 cm cells; the plain level set
+    // loses 16.5 % (16 %).
     const VolumeHistory pls = damBreakVolumes(true, false);
     EXPECT_LT(pls.worstFirstSecond, 0.02);
     const VolumeHistory ls = damBreakVolumes(false, false);
