@@ -55,21 +55,31 @@ TEST(Hydrostatic, StillWaterStaysStillAndFloorPressureIsRhoGH)
 
 TEST(Hydrostatic, SeparateBodiesEachGetTheirOwnDepth)
 {
-    // Two pools of 0.1 m and 0.25 m depth split by a wall collider: two bodies in one solve.
-    const Scene scene = parseScene(R"({ "name": "pools",
-        "domain": { "min": [0,0,0], "max": [0.4,0.4,0.1], "voxel_size": 0.025 },
-        "time": { "fps": 24, "frames": 24 },
-        "colliders": [ { "type": "box", "min": [0.175,-1,-1], "max": [0.225,1,1] } ],
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.175,0.1,0.1] },
-                                 { "type": "box", "min": [0.225,0,0], "max": [0.4,0.25,0.1] } ] } })",
-                                   "/");
-    Simulation sim(scene);
-    for (int f = 0; f < 24; ++f) sim.advanceFrame();
-    EXPECT_LT(maxLiquidVelocity(sim.state()), 1e-3);
-    auto p = sim.state().pressure->getConstAccessor();
-    const double half = 1000 * kG * 0.0125;  // from the bottom cell centre to the floor
-    EXPECT_NEAR(p.getValue(openvdb::Coord(2, 0, 1)) + half, 1000 * kG * 0.1, 0.02 * 981);
-    EXPECT_NEAR(p.getValue(openvdb::Coord(13, 0, 1)) + half, 1000 * kG * 0.25, 0.02 * 2452.5);
+    // Two pools of 0.1 m and 0.25 m depth split by a wall collider: two bodies in one solve, both
+    // surfaces on cell faces and both touching the collider. At CFL 1 and 2 (a 3- and a 4-cell
+    // extrapolation band) every frame stays still: the volume measure the controller reads was
+    // a staircase and made such pools swing at 1.3 and 4.7 mm/s; now 0.6 mm/s in frame 1 (the
+    // first projection), 0.15 after.
+    for (const char* cfl : {"1", "2"}) {
+        const Scene scene = parseScene(std::string(R"({ "name": "pools",
+            "domain": { "min": [0,0,0], "max": [0.4,0.4,0.1], "voxel_size": 0.025 },
+            "time": { "fps": 24, "frames": 24, "cfl": )") + cfl + R"( },
+            "colliders": [ { "type": "box", "min": [0.175,-1,-1], "max": [0.225,1,1] } ],
+            "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.175,0.1,0.1] },
+                                     { "type": "box", "min": [0.225,0,0], "max": [0.4,0.25,0.1] } ] } })",
+                                       "/");
+        Simulation sim(scene);
+        double worst = 0;
+        for (int f = 0; f < 24; ++f) {
+            sim.advanceFrame();
+            worst = std::max(worst, maxLiquidVelocity(sim.state()));
+        }
+        EXPECT_LT(worst, 1e-3) << "cfl " << cfl;
+        auto p = sim.state().pressure->getConstAccessor();
+        const double half = 1000 * kG * 0.0125;  // from the bottom cell centre to the floor
+        EXPECT_NEAR(p.getValue(openvdb::Coord(2, 0, 1)) + half, 1000 * kG * 0.1, 0.02 * 981);
+        EXPECT_NEAR(p.getValue(openvdb::Coord(13, 0, 1)) + half, 1000 * kG * 0.25, 0.02 * 2452.5);
+    }
 }
 
 TEST(Hydrostatic, ClosedFullTankIsSolvedDespiteSingularSystem)

@@ -30,24 +30,57 @@ Scene stillTank(double fps, int frames)
 
 } // namespace
 
-TEST(VolumeMeasure, FlatSurfaceIsMeasuredToASixtyFourthOfACell)
+namespace {
+/// One column of cells j = 0..11 under the plane phi = (n . x - h) dx, its neighbours set too
+/// for the interpolation: the liquid it holds, in cells, by cellLiquidFraction.
+double columnUnderPlane(const openvdb::Vec3d& n, double h)
 {
-    // phi = (y - h) dx: each column holds h + 1/2 cells of liquid (cell j spans j +- 1/2).
-    // The controller reads this measure every substep, so it must not move in quarter-cell
-    // jumps as a surface rises (a 4^3 grid of sub-samples would be off by up to 1/8 cell).
     const double dx = 0.1;
-    for (int k = 0; k < 16; ++k) {
-        const double h = 5.0 + k / 16.0;
-        openvdb::FloatGrid::Ptr phi = openvdb::FloatGrid::create(float(3 * dx));
-        for (int i = -1; i <= 1; ++i)  // the column and its neighbours, for the interpolation
-            for (int j = -1; j < 13; ++j)
-                for (int l = -1; l <= 1; ++l)
-                    phi->tree().setValue(openvdb::Coord(i, j, l), float((j - h) * dx));
-        auto acc = phi->getConstAccessor();
-        double cells = 0;
-        for (int j = 0; j < 12; ++j) cells += cellLiquidFraction(acc, openvdb::Coord(0, j, 0), dx);
-        EXPECT_NEAR(cells, h + 0.5, 1.0 / 64 + 1e-9) << "h = " << h;
+    openvdb::FloatGrid::Ptr phi = openvdb::FloatGrid::create(float(3 * dx));
+    for (int i = -1; i <= 1; ++i)
+        for (int j = -1; j < 13; ++j)
+            for (int l = -1; l <= 1; ++l)
+                phi->tree().setValue(openvdb::Coord(i, j, l),
+                                     float((n.dot(openvdb::Vec3d(i, j, l)) - h) * dx));
+    auto acc = phi->getConstAccessor();
+    double cells = 0;
+    for (int j = 0; j < 12; ++j) cells += cellLiquidFraction(acc, openvdb::Coord(0, j, 0), dx);
+    return cells;
+}
+} // namespace
+
+TEST(VolumeMeasure, FlatSurfaceIsMeasuredExactlyAtAnyHeight)
+{
+    // phi = (y - h) dx: the column holds h + 1/2 cells (cell j spans j +- 1/2). Each sub-sample
+    // ramps from liquid to air over 8/64 of a cell and the 64 offsets are evenly spaced 1/64
+    // apart, so the sum is exactly linear in h (float phi: 1e-5), surfaces on centres and faces
+    // included.
+    for (int k = 0; k <= 256; ++k) {
+        const double h = 5.0 + k / 256.0;
+        EXPECT_NEAR(columnUnderPlane(openvdb::Vec3d(0, 1, 0), h), h + 0.5, 1e-5) << "h = " << h;
     }
+}
+
+TEST(VolumeMeasure, RisingTiltedSurfaceChangesTheMeasureWithoutJumps)
+{
+    // The controller reads this measure every substep: a step in it (a sample flipping in every
+    // cell along a flat surface) is a kick the controller chases into a limit cycle. Under a
+    // tilted plane the column's exact volume grows at dV/dh = 1/n_y; rising by 1/1024 of a cell,
+    // the measure may grow unevenly (the lattice is not aligned with the plane), but never by
+    // more than 2x the exact increment (measured 1.6x; a flipped sample alone is 15x) nor shrink.
+    // Over a whole cell of rise the lattice's quadrature error (measured within +-0.024 of a
+    // cell for this plane) may change by at most 1/20 of a cell.
+    const openvdb::Vec3d n = openvdb::Vec3d(0.3, 1.0, 0.2).unit();
+    const double dh = 1.0 / 1024, exact = dh / n.y();
+    double previous = columnUnderPlane(n, 5.0), worst = 0;
+    for (int k = 1; k <= 1024; ++k) {
+        const double v = columnUnderPlane(n, 5.0 + k * dh);
+        EXPECT_GE(v - previous, -1e-6) << "k = " << k;
+        worst = std::max(worst, (v - previous) / exact);
+        previous = v;
+    }
+    EXPECT_LT(worst, 2.0);
+    EXPECT_NEAR(previous - columnUnderPlane(n, 5.0), 1.0 / n.y(), 0.05) << "over one cell";
 }
 
 TEST(VolumeControl, DeficitDecaysAlongTheControllersAnalyticResponse)

@@ -5,6 +5,7 @@
 #include "core/Colliders.h"
 
 #include "core/Fields.h"
+#include "core/SolidExtension.h"
 
 #include <spindrift/Assets.h>
 #include <spindrift/Shapes.h>
@@ -352,6 +353,20 @@ void placeColliders(const Scene& scene, SimState& s, double t)
 {
     if (scene.colliders.empty()) return;
     ColliderSet(scene, *s.xform).place(s, t);
+}
+
+void extendSurfaceIntoColliders(SimState& s)
+{
+    if (!s.collider) return;
+    const FloatTree phi0(s.surface->tree());
+    const double dx = s.voxelSize();
+    tree::LeafManager<FloatTree> leaves(s.surface->tree());
+    leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
+        tree::ValueAccessor<const FloatTree> in(phi0), solid(s.collider->tree());
+        for (auto it = leaf.beginValueOn(); it; ++it)
+            if (solid.getValue(it.getCoord()) < 0)
+                it.setValue(valueOutsideSolid(in, solid, it.getCoord(), dx));
+    });
 }
 
 void ColliderSet::place(SimState& s, double t)

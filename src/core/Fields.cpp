@@ -180,22 +180,23 @@ double liquidVolume(const SimState& s)
         solid->topologyUnion(*nearSolid);
         inside->topologyDifference(*solid);
         tree::LeafManager<const BoolTree> near(*nearSolid);
-        nearSum = tbb::parallel_reduce(
+        nearSum = tbb::parallel_deterministic_reduce(
             near.leafRange(), 0.0,
             [&](const auto& range, double sum) {
                 tree::ValueAccessor<const FloatTree> phi(phiTree), sol(solidTree);
                 for (auto leaf = range.begin(); leaf; ++leaf)
                     for (auto it = leaf->cbeginValueOn(); it; ++it)
                         if (phi.getValue(it.getCoord()) < dx)  // else no liquid reaches it
-                            sum += cellLiquidFractionOutsideSolid(phi, sol, it.getCoord());
+                            sum += cellLiquidFractionOutsideSolid(phi, sol, it.getCoord(), dx);
                 return sum;
             },
             std::plus<double>());
     }
     // Band voxels in the domain count by their sub-sampled fraction; interior (inactive) liquid
-    // cells count fully.
+    // cells count fully. The sums are deterministic reductions: fractions are no longer
+    // multiples of 1/64, and volume control must read the same number on every run.
     tree::LeafManager<const FloatTree> band(phiTree);
-    const double bandCells = tbb::parallel_reduce(
+    const double bandCells = tbb::parallel_deterministic_reduce(
         band.leafRange(), 0.0,
         [&](const auto& range, double sum) {
             std::optional<tree::ValueAccessor<const BoolTree>> solidAcc;
@@ -219,7 +220,7 @@ double liquidVolumeIn(const SimState& s, const CoordBBox& boxIn)
     box.intersect(s.cellBox());
     if (box.empty()) return 0.0;
     const double dx = s.voxelSize();
-    const double cells = tbb::parallel_reduce(
+    const double cells = tbb::parallel_deterministic_reduce(
         tbb::blocked_range<int>(box.min().x(), box.max().x() + 1), 0.0,
         [&](const tbb::blocked_range<int>& r, double sum) {
             tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
@@ -233,7 +234,7 @@ double liquidVolumeIn(const SimState& s, const CoordBBox& boxIn)
                             const float d = solid->getValue(c);
                             if (std::abs(d) < dx) {
                                 if (phi.getValue(c) < dx)
-                                    sum += cellLiquidFractionOutsideSolid(phi, *solid, c);
+                                    sum += cellLiquidFractionOutsideSolid(phi, *solid, c, dx);
                                 continue;
                             }
                             if (d < 0) continue;

@@ -50,9 +50,24 @@ double cflStepLength(double fastest, double gravity, double dx, double cfl);
 
 /// The 64 sub-sample points of cell @a ijk (index space), for volume fractions: a rank-1
 /// (Korobov) lattice, point i at ((i + 1/2)/64, {(19 i + 1/2)/64}, {(41 i + 1/2)/64}) - 1/2.
-/// Each axis sees 64 distinct offsets, so a flat surface's measured volume moves in steps of
-/// 1/64 of a cell as it rises, where a 4^3 grid of samples would jump by quarter cells.
+/// Each axis sees 64 distinct offsets, 1/64 of a cell apart.
 constexpr int kSubSamples = 64;
+
+/// How much of a sub-sample is liquid, from its phi in cells: 1 below -w/2, 0 above w/2, linear
+/// between, w = 8/64 of a cell. A sample counted 0 or 1 makes the measure a staircase: a flat
+/// surface crossing one offset flips a sample in every cell along it at once (28 cells = 0.44
+/// cells of volume in a 7 x 4 pool), and volume control, which reads the measure every substep,
+/// chases the step into a limit cycle (still water by a collider wall at 6 mm/s). With the ramp
+/// the sum over the 64 offsets along an axis is exactly linear in a flat surface's height; under
+/// a tilted plane it is continuous and grows at most 1.6x faster than the exact volume (a flipped
+/// sample alone: 15x), and the lattice's quadrature error falls from 0.05 to 0.024 of a cell.
+/// Sheets thinner than w are below what the measure resolves.
+constexpr double kSampleRamp = 8.0 / kSubSamples;
+inline double sampleWetness(double phiCells)
+{
+    const double w = 0.5 - phiCells / kSampleRamp;
+    return w <= 0.0 ? 0.0 : (w >= 1.0 ? 1.0 : w);
+}
 template<typename F>
 void forEachSubSample(const openvdb::Coord& ijk, F&& f)
 {
@@ -62,7 +77,8 @@ void forEachSubSample(const openvdb::Coord& ijk, F&& f)
 }
 
 /// Fraction of cell @a ijk where the trilinear interpolant of phi is negative, from its 64
-/// sub-samples when the interface may cross the cell (|phi| < dx), else 0 or 1. Unlike the
+/// sub-samples (each weighted by sampleWetness) when the interface may cross the cell
+/// (|phi| < dx), else 0 or 1. Unlike the
 /// smeared Heaviside clamp(1/2 - phi/dx) it stays right for sheets thinner than a cell, whose
 /// phi never reaches -dx/2 (the smeared form counts them as half a cell thick).
 template<typename AccessorT>
@@ -76,7 +92,8 @@ double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
     for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b)
             for (int c = 0; c < 3; ++c) v[a][b][c] = phi.getValue(ijk.offsetBy(a - 1, b - 1, c - 1));
-    int wet = 0;
+    const double invDx = 1.0 / dx;
+    double wet = 0;
     forEachSubSample(ijk, [&](const openvdb::Vec3d& x) {
         int lo[3];
         double t[3];
@@ -91,24 +108,29 @@ double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
         const double x10 = at(1, 0, 0) + t[2] * (at(1, 0, 1) - at(1, 0, 0));
         const double x11 = at(1, 1, 0) + t[2] * (at(1, 1, 1) - at(1, 1, 0));
         const double y0 = x00 + t[1] * (x01 - x00), y1 = x10 + t[1] * (x11 - x10);
-        wet += y0 + t[0] * (y1 - y0) < 0;
+        wet += sampleWetness((y0 + t[0] * (y1 - y0)) * invDx);
     });
-    return double(wet) / kSubSamples;
+    return wet / kSubSamples;
 }
 
-/// Fraction of cell @a ijk that is liquid and not solid: its 64 sub-samples where the trilinear
-/// liquid phi is negative and the collider's is positive. Used for cells within a cell of a
-/// collider's surface, so a collider moving through the liquid changes the measured volume
-/// smoothly instead of a whole cell at a time as its surface crosses cell centres.
+/// Fraction of cell @a ijk that is liquid and not solid: its 64 sub-samples weighted by how
+/// liquid the trilinear liquid phi and how open the collider's make them (sampleWetness). Used
+/// for cells within a cell of a collider's surface, so a collider moving through the liquid
+/// changes the measured volume smoothly instead of a whole cell at a time as its surface
+/// crosses cell centres.
 template<typename AccessorT>
-double cellLiquidFractionOutsideSolid(AccessorT& phi, AccessorT& solid, const openvdb::Coord& ijk)
+double cellLiquidFractionOutsideSolid(AccessorT& phi, AccessorT& solid, const openvdb::Coord& ijk,
+                                      double dx)
 {
-    int wet = 0;
+    const double invDx = 1.0 / dx;
+    double wet = 0;
     forEachSubSample(ijk, [&](const openvdb::Vec3d& x) {
-        wet += openvdb::tools::BoxSampler::sample(phi, x) < 0 &&
-               openvdb::tools::BoxSampler::sample(solid, x) > 0;
+        const double liquid = sampleWetness(openvdb::tools::BoxSampler::sample(phi, x) * invDx);
+        if (liquid > 0.0)
+            wet += liquid *
+                   (1.0 - sampleWetness(openvdb::tools::BoxSampler::sample(solid, x) * invDx));
     });
-    return double(wet) / kSubSamples;
+    return wet / kSubSamples;
 }
 
 /// Largest |u| component magnitude over the active faces (m/s).

@@ -38,7 +38,7 @@ double openSideOutflow(const SimState& s, const Scene& scene)
     // (liquid cells plus a band, no tiles) that touch them.
     tree::LeafManager<const Vec3fTree> leaves(s.velocity->tree());
     const double area = s.voxelSize() * s.voxelSize();
-    return tbb::parallel_reduce(
+    return tbb::parallel_deterministic_reduce(
         leaves.leafRange(), 0.0,
         [&](const tree::LeafManager<const Vec3fTree>::LeafRange& range, double sum) {
             FluidBoundary fb(s, scene);

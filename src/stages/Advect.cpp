@@ -10,6 +10,7 @@
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
 #include "core/MacSampler.h"
+#include "core/SolidExtension.h"
 #include "stages/Stage.h"
 #include "levelset/VolumeControl.h"
 
@@ -180,23 +181,6 @@ private:
                 return v;
             };
         }, mReinitialize, &domain);
-    }
-
-    /// phi0 sampled one cell beyond the collider surface from cell @a c along the collider normal.
-    template<typename AccT>
-    static float valueOutsideSolid(AccT& phi, AccT& solid, const Coord& c, double dx)
-    {
-        Vec3d n;
-        for (int a = 0; a < 3; ++a) {
-            Coord lo = c, hi = c;
-            lo[a] -= 1;
-            hi[a] += 1;
-            n[a] = solid.getValue(hi) - solid.getValue(lo);
-        }
-        const double len = n.length();
-        if (len < 1e-12) return phi.getValue(c);
-        const double depth = -solid.getValue(c) / dx + 1.0;  // cells to step out
-        return tools::BoxSampler::sample(phi, c.asVec3d() + n / len * depth);
     }
 
     bool mMacCormack;
