@@ -140,14 +140,14 @@ std::vector<std::string> Simulation::stageNames() const
     return names;
 }
 
-/// Largest |v| component of the SPH particles (0 without SPH); NaN if any is not finite.
+/// Largest |v| component of the SPH particles, -1 without any; NaN if any is not finite.
 double Simulation::maxSprayVelocity() const
 {
     // Off and one-way: `particles` holds ballistic removed markers, which set no step length.
-    if (!mScene.spray.enabled() || mScene.spray.oneWay()) return 0.0;
+    if (!mScene.spray.enabled() || mScene.spray.oneWay()) return -1.0;
     const ParticleSet& p = mState.particles;
     return tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, p.size()), 0.0,
+        tbb::blocked_range<size_t>(0, p.size()), -1.0,
         [&](const tbb::blocked_range<size_t>& r, double m) {
             for (size_t i = r.begin(); i != r.end(); ++i) {
                 if (p.kind[i] != ParticleKind::Spray) continue;
@@ -198,17 +198,21 @@ void Simulation::checkVolumeHeld(const FrameStats& stats) const
     throw SimulationError(buf);
 }
 
-double Simulation::stepAtCfl(double cfl, double timeLeft) const
+double Simulation::stepAtCfl(double cfl, double sprayCfl, double timeLeft) const
 {
     const auto& g = mScene.physics.gravity;
     const double gmag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-    double fastest = std::max(maxVelocity(*mState.velocity), maxSprayVelocity());
+    const double spray = maxSprayVelocity();
+    const double sprayStep = spray >= 0 || std::isnan(spray)
+                                 ? cflStepLength(spray, gmag, mState.voxelSize(), sprayCfl)
+                                 : std::numeric_limits<double>::infinity();
+    double fastest = maxVelocity(*mState.velocity);
     if (mState.colliderVelocity) fastest = std::max(fastest, maxVelocity(*mState.colliderVelocity));
     if (mMovingColliders)
         fastest = std::max(fastest,
                            colliderTranslationSpeed(mScene, mState.time, mState.time + timeLeft));
     fastest = std::max(fastest, activeSourceSpeed(mScene, mState.time, mState.time + timeLeft));
-    return cflStepLength(fastest, gmag, mState.voxelSize(), cfl);
+    return std::min(cflStepLength(fastest, gmag, mState.voxelSize(), cfl), sprayStep);
 }
 
 /// Split what is left of the frame evenly into steps no longer than @a longest (no sliver
@@ -221,7 +225,8 @@ static double evenStep(double timeLeft, double longest)
 
 double Simulation::substepLength(double timeLeft) const
 {
-    return evenStep(timeLeft, stepAtCfl(mScene.time.effectiveCfl(), timeLeft));
+    const double sprayCfl = std::min(mScene.spray.cfl, mScene.time.maxCfl);
+    return evenStep(timeLeft, stepAtCfl(liquidCfl(mScene), sprayCfl, timeLeft));
 }
 
 FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
@@ -243,7 +248,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         if (stats.substeps + 1 >= mScene.time.maxSubsteps && dt < timeLeft) {
             // The frame should end in this step; it may exceed `cfl` but never `max_cfl`,
             // beyond which the interface loses its volume: then the frame takes more steps.
-            const double ceiling = stepAtCfl(mScene.time.maxCfl, timeLeft);
+            const double ceiling = stepAtCfl(mScene.time.maxCfl, mScene.time.maxCfl, timeLeft);
             if (ceiling >= timeLeft) {
                 dt = timeLeft;
                 stats.substepsLimited = true;

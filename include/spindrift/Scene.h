@@ -102,9 +102,8 @@ struct DomainSpec {
 struct TimeSpec {
     double fps = 24;
     int frames = 48;
-    /// CFL 2 gives the dam break's front and volume in 0.65x the time (`spindrift sweep`), but
-    /// still water then moves at 4.7e-3 m/s (1.3e-3 at CFL 1): 1 until that is understood.
-    double cfl = 1.0;
+    /// CFL 2 gives the dam break's front and volume in 0.65x the time of CFL 1 (`spindrift sweep`).
+    double cfl = 2.0;
     int maxSubsteps = 20;
     /// Hard ceiling on any substep's CFL: substeps are raised past max_substeps to keep it, and
     /// a larger `cfl` is lowered to it (both with a warning). Above it the interface loses
@@ -245,6 +244,12 @@ struct SpraySpec {
     /// D = kappa max(0, (W - n_b)/(n_t - n_b) - 1); 0 = purely incompressible (method.md 3.7 a)
     double divergenceExpansion = 0.0;
     double kernelRadius = 1.5;          ///< SPH kernel radius (cells)
+    /// SPH particles (sph_only, two_way, and one-way's own spray pass) move at most this many
+    /// cells a step, gravity's gain included, whatever time.cfl lets the liquid do: the density
+    /// estimate and its solve see neighbours a kernel radius apart, and at 2 an SPH column at
+    /// rest settled 8 % and a two-way blob handed over 90 % of its momentum (1: 2 %, 98 %).
+    /// In two_way the liquid steps at the smaller of the two as well (one system, one solve).
+    double cfl = 1.0;
     std::vector<SphShapeSpec> initial;
     std::vector<SphShapeSpec> sources;
     SurfaceEmissionSpec surfaceEmission;

@@ -93,7 +93,9 @@ private:
     void buildStages();
     double substepLength(double timeLeft) const;
     void checkVolumeHeld(const FrameStats& stats) const;
-    double stepAtCfl(double cfl, double timeLeft) const;
+    /// The longest step at which the liquid's fastest face moves @a cfl cells and the fastest SPH
+    /// particle @a sprayCfl.
+    double stepAtCfl(double cfl, double sprayCfl, double timeLeft) const;
     double maxSprayVelocity() const;
 
     Scene mScene;

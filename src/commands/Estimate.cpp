@@ -5,6 +5,7 @@
 #include <spindrift/Shapes.h>
 
 #include "core/Colliders.h"
+#include "core/Fields.h"
 #include "sph/Sph.h"
 
 #include <unistd.h>
@@ -53,7 +54,7 @@ CellEstimate estimateScene(const Scene& scene)
     const double dx = d.voxelSize, cell = dx * dx * dx;
     est.domainCells = 1;
     for (int a = 0; a < 3; ++a) est.domainCells *= std::round((d.max[a] - d.min[a]) / dx);
-    const double bandWidth = 2 * kBandHalfWidth + std::ceil(scene.time.effectiveCfl()) + 2;
+    const double bandWidth = 2 * kBandHalfWidth + extrapolationCells(scene);
 
     auto accumulate = [&](const ShapeSpec& s, double& interior, double& band) {
         VolumeArea va;

@@ -161,9 +161,10 @@ std::vector<StressCase> buildCases()
                                {0.0237, 0, 0}, {0.0337, 0.3, 0.04});
         // Under two cells thick the sheet is below the level set's resolution: sampled, it
         // holds 63 % (the surface is shifted to hold it all, with a warning); the markers then
-        // swell it by a third and it loses half as it falls. A user who needs 25 % sets
-        // max_error so: the run stops cleanly at frame 1.
-        c.scene["liquid"]["volume_control"] = {{"max_error", 0.25}};
+        // swell it by a fifth to a third in frame 1 (+22 % at CFL 2, +35 % at CFL 1) and it
+        // loses half as it falls. A user who allows no gain past 5 % sets max_error so: the run
+        // stops cleanly at frame 1.
+        c.scene["liquid"]["volume_control"] = {{"max_error", 0.05}};
         c.volumeLo = -0.25;
         c.volumeHi = 0.05;
         c.endLo = -0.05;

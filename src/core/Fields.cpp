@@ -131,10 +131,17 @@ void fitVelocityTopology(SimState& state, int bandCells)
     vel.voxelizeActiveTiles();
 }
 
+double liquidCfl(const Scene& scene)
+{
+    const double cfl = scene.time.effectiveCfl();
+    if (!scene.spray.twoWay()) return cfl;
+    return std::min(cfl, std::min(scene.spray.cfl, scene.time.maxCfl));
+}
+
 int extrapolationCells(const Scene& scene)
 {
     if (scene.solver.extrapolationCells > 0) return scene.solver.extrapolationCells;
-    return int(std::ceil(scene.time.effectiveCfl())) + 2;
+    return int(std::ceil(liquidCfl(scene))) + 2;
 }
 
 double cflStepLength(double fastest, double gravity, double dx, double cfl)

@@ -38,8 +38,14 @@ void imposeReservoir(SimState& s, const Scene& scene);
 /// the domain plus its + faces. New voxels start at zero; voxels that leave are dropped.
 void fitVelocityTopology(SimState& state, int bandCells);
 
-/// Width (cells) of the band of air velocities the next advection reads: ceil(cfl) + 2 unless
-/// the scene sets solver.extrapolation_cells.
+/// The CFL the liquid steps at: time.cfl (lowered to max_cfl); in two_way the smaller of that
+/// and spray.cfl, since liquid and spray are one system in one solve and the liquid's markers
+/// become its spray (at time.cfl 2 a thin sheet falling onto a block ended with liquid + spray
+/// 5-12 % off its volume, within 5 % at 1).
+double liquidCfl(const Scene& scene);
+
+/// Width (cells) of the band of air velocities the next advection reads: ceil(liquidCfl) + 2
+/// unless the scene sets solver.extrapolation_cells.
 int extrapolationCells(const Scene& scene);
 
 /// The longest step over which a face moving at @a fastest (m/s) and accelerated by @a gravity

@@ -170,7 +170,7 @@ SpraySpec parseSpray(const Json& root, const fs::path& baseDir)
                                "ballistic_fraction", "target_density", "density_targeting",
                                "expansion_only", "variable_density", "flip_ratio",
                                "divergence_expansion", "pic_variance_speed",
-                               "kernel_radius", "initial", "sources", "surface_emission",
+                               "kernel_radius", "cfl", "initial", "sources", "surface_emission",
                                "reincorporation", "conversion", "foam_lifetime"});
     SpraySpec s;
     s.coupling = getEnum(path, j, "coupling", s.coupling, kCouplingNames);
@@ -188,6 +188,7 @@ SpraySpec parseSpray(const Json& root, const fs::path& baseDir)
     s.divergenceExpansion =
         getNumber(path, j, "divergence_expansion", s.divergenceExpansion, kNonNegative);
     s.kernelRadius = getNumber(path, j, "kernel_radius", s.kernelRadius, Limit{0.5, false, 4, false});
+    s.cfl = getNumber(path, j, "cfl", s.cfl, kPositive);
     s.initial = parseSphShapes(child(path, "initial"), find(j, "initial"), baseDir, false);
     s.sources = parseSphShapes(child(path, "sources"), find(j, "sources"), baseDir, true);
     s.surfaceEmission = parseSurfaceEmission(j);
@@ -250,6 +251,7 @@ Json sprayToJson(const SpraySpec& s)
             {"divergence_expansion", s.divergenceExpansion},
             {"pic_variance_speed", s.picVarianceSpeed},
             {"kernel_radius", s.kernelRadius},
+            {"cfl", s.cfl},
             {"initial", initial},
             {"sources", sources},
             {"surface_emission",

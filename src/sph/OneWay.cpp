@@ -172,7 +172,8 @@ OneWayStats OneWaySpray::advance(SimState& view, double frameEnd,
         const double timeLeft = frameEnd - view.time;
         double dt = std::min(timeLeft, cflStepLength(std::max(maxParticleSpeed(view.particles),
                                                               liquidSpeed),
-                                                     gmag, dx, mScene.time.effectiveCfl()));
+                                                     gmag, dx,
+                                                     std::min(mScene.spray.cfl, mScene.time.maxCfl)));
         dt = timeLeft / std::max(1.0, std::ceil(timeLeft / dt - 1e-9));
 
         if (mScene.spray.surfaceEmission.enabled)
