@@ -6,6 +6,7 @@
 #include <openvdb/openvdb.h>
 
 #include <algorithm>
+#include <type_traits>
 #include <cmath>
 #include <limits>
 
@@ -22,16 +23,35 @@ float sampleComponent(AccT& acc, int a, openvdb::Vec3d p, float* lo = nullptr,
     const openvdb::Coord c(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
     const openvdb::Vec3d f = p - c.asVec3d();
     float v[2][2][2];
-    float mn = std::numeric_limits<float>::max(), mx = -mn;
-    for (int i = 0; i < 2; ++i)
-        for (int j = 0; j < 2; ++j)
-            for (int k = 0; k < 2; ++k) {
-                v[i][j][k] = acc.getValue(c.offsetBy(i, j, k))[a];
-                mn = std::min(mn, v[i][j][k]);
-                mx = std::max(mx, v[i][j][k]);
-            }
-    if (lo) *lo = mn;
-    if (hi) *hi = mx;
+    // Leaf-local fast path: when the 2x2x2 stencil lies in one leaf (7 times in 8 per axis),
+    // read its buffer by offset instead of eight accessor walks (the sampler was a quarter of
+    // a dam break's time).
+    using LeafT = typename std::remove_const_t<typename AccT::TreeType>::LeafNodeType;
+    constexpr int kMask = int(LeafT::DIM) - 1;
+    const auto* leaf = ((c[0] & kMask) < kMask && (c[1] & kMask) < kMask && (c[2] & kMask) < kMask)
+                           ? acc.probeConstLeaf(c)
+                           : nullptr;
+    if (leaf) {
+        const auto* data = leaf->buffer().data();
+        const openvdb::Index base = LeafT::coordToOffset(c);
+        constexpr openvdb::Index dx = 1u << (2 * LeafT::LOG2DIM), dy = 1u << LeafT::LOG2DIM;
+        for (int i = 0; i < 2; ++i)
+            for (int j = 0; j < 2; ++j)
+                for (int k = 0; k < 2; ++k) v[i][j][k] = data[base + i * dx + j * dy + k][a];
+    } else {
+        for (int i = 0; i < 2; ++i)
+            for (int j = 0; j < 2; ++j)
+                for (int k = 0; k < 2; ++k) v[i][j][k] = acc.getValue(c.offsetBy(i, j, k))[a];
+    }
+    if (lo || hi) {
+        float mn = v[0][0][0], mx = v[0][0][0];
+        for (int i = 0; i < 8; ++i) {
+            mn = std::min(mn, (&v[0][0][0])[i]);
+            mx = std::max(mx, (&v[0][0][0])[i]);
+        }
+        if (lo) *lo = mn;
+        if (hi) *hi = mx;
+    }
     auto lerp = [](double x, double y, double t) { return x + (y - x) * t; };
     const double z00 = lerp(v[0][0][0], v[0][0][1], f[2]), z01 = lerp(v[0][1][0], v[0][1][1], f[2]);
     const double z10 = lerp(v[1][0][0], v[1][0][1], f[2]), z11 = lerp(v[1][1][0], v[1][1][1], f[2]);

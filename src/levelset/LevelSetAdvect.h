@@ -9,6 +9,7 @@
 #include <atomic>
 #include <vector>
 
+#include "core/LeafStencil.h"
 #include "core/SparseClip.h"
 
 #include <openvdb/openvdb.h>
@@ -33,14 +34,18 @@ template<typename AccessorT>
 float sampleLevelSet(AccessorT& acc, const openvdb::Vec3d& ijk)
 {
     using namespace openvdb;
-    const Coord base(int(std::floor(ijk[0])), int(std::floor(ijk[1])), int(std::floor(ijk[2])));
+    // QuadraticSampler's 27 values (from floor - 1), read once; the clamp's 8 are among them.
+    const Coord base = floorCoord(ijk);
+    float v[3][3][3];
+    fetchBlock<3>(acc, base.offsetBy(-1), v);
     float lo = std::numeric_limits<float>::max(), hi = -lo;
     for (int d = 0; d < 8; ++d) {
-        const float v = acc.getValue(base.offsetBy(d & 1, (d >> 1) & 1, (d >> 2) & 1));
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
+        const float x = v[1 + (d & 1)][1 + ((d >> 1) & 1)][1 + ((d >> 2) & 1)];
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
     }
-    return std::clamp(float(tools::QuadraticSampler::sample(acc, ijk)), lo, hi);
+    return std::clamp(float(tools::QuadraticSampler::triquadraticInterpolation(v, ijk - base.asVec3d())),
+                      lo, hi);
 }
 
 /// Make every inside (negative) tile wholly outside @a domain an outside one. The flood fill

@@ -35,7 +35,7 @@ using Accessor = FloatGrid::ConstAccessor;
 
 float sampleWorld(Accessor& acc, const math::Transform& xform, const Vec3f& x)
 {
-    return tools::BoxSampler::sample(acc, xform.worldToIndex(Vec3d(x)));
+    return sampleBox(acc, xform.worldToIndex(Vec3d(x)));
 }
 
 /// Unit normal of phi at world x (central differences of the trilinear field).
@@ -47,7 +47,7 @@ Vec3f normalAt(Accessor& acc, const math::Transform& xform, const Vec3f& x)
         Vec3d lo = p, hi = p;
         lo[a] -= 0.5;
         hi[a] += 0.5;
-        g[a] = tools::BoxSampler::sample(acc, hi) - tools::BoxSampler::sample(acc, lo);
+        g[a] = sampleBox(acc, hi) - sampleBox(acc, lo);
     }
     const double len = g.length();
     return len > 1e-12 ? Vec3f(g / len) : Vec3f(0.0f);

@@ -14,6 +14,8 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
 
+#include "core/LeafStencil.h"
+
 #include <tbb/parallel_for.h>
 
 #include <cmath>
@@ -132,7 +134,7 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
                 openvdb::Vec3f v = u(x);
                 if (phiAcc) {
                     const openvdb::Vec3d ijk = phi->transform().worldToIndex(x);
-                    const float d = openvdb::tools::BoxSampler::sample(*phiAcc, ijk);
+                    const float d = sampleBox(*phiAcc, ijk);
                     const float g = gravity.length();
                     if (-d > 1.5f * p.radius[i] && g > 0) v -= 0.3f * gravity / g;
                 }
