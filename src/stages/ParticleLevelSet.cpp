@@ -34,7 +34,8 @@ public:
     {
         const Vec3fGrid& mac = *s.velocity;
         advectParticles(s.particles, ctx.dt, mGravity, s.surface.get(),
-                        [&mac] { return MacSampler(mac); }, mMoveSpray, float(s.voxelSize()));
+                        [&mac] { return LeafCachedMacSampler(mac); }, mMoveSpray,
+                        float(s.voxelSize()));
     }
 
 private:
