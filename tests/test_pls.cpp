@@ -23,6 +23,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numeric>
+#include <random>
 #include <set>
 
 using namespace spindrift;
@@ -463,4 +465,127 @@ TEST(LevelSet, AnOpenBandsFalseInsideTilesAreClearedAndTheTrueInteriorKept)
     clearFalseInsideTiles(tree, domain);
     EXPECT_EQ(insideVoxels(), sphere + 512);  // the sphere and the stray leaf only
     (void)bg;
+}
+
+TEST(ParticleLevelSet, SettlingInOnePassEqualsTheRulesRunOneAfterAnother)
+{
+    // A sphere's markers jittered by up to two cells (so some escape far, some a little, and a
+    // band six cells wide lets some drift beyond the markers' four), spray
+    // and bubbles on both sides, an air pocket at a local maximum, particles outside the domain
+    // and inside a collider: every rule of the settle pass has work to do.
+    const double dx = 1.0 / 32, r = 0.25;
+    const auto xform = openvdb::math::Transform::createLinearTransform(dx);
+    const Vec3d centre(0.5);
+    auto phi = levelSetFromSdf([&](const Vec3d& p) { return (p - centre).length() - r; },
+                               openvdb::BBoxd(centre - Vec3d(r), centre + Vec3d(r)), *xform, 6.0);
+    phi->tree().setValue(Coord(16, 16, 16), float(0.2 * dx)); // a one-node pocket in the liquid
+    auto solid = levelSetFromSdf([&](const Vec3d& p) { return p[0] - 0.3; },
+                                 openvdb::BBoxd(Vec3d(0.0), Vec3d(0.3, 1, 1)), *xform, 3.0);
+    PlsSettings settings;
+    settings.particlesPerCell = 8;
+    ParticleSet p;
+    seedMarkers(*phi, openvdb::CoordBBox(Coord(0), Coord(31)), p, settings, 3);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> jitter(float(-2 * dx), float(2 * dx)), unit(0, 1);
+    for (size_t i = 0; i < p.size(); ++i) {
+        p.position[i] += Vec3f(jitter(rng), jitter(rng), jitter(rng));
+        if (i % 17 == 0) p.kind[i] = ParticleKind::Spray;
+        if (i % 23 == 0) p.kind[i] = ParticleKind::Bubble;
+        if (i % 101 == 0) p.position[i][1] += 0.6f; // leaves the unit box for some
+    }
+    p.add(Vec3f(xform->indexToWorld(Vec3d(16.1, 16.1, 16.1))), Vec3f(0.0f), float(0.4 * dx),
+          ParticleKind::Positive); // covers the pocket
+    const Vec3f u(0.5f, -1, 2);
+    auto velocity = [&](const Vec3f& x) { return u + x; };
+    const openvdb::BBoxd domain(Vec3d(0.0), Vec3d(1.0));
+
+    ParticleSet seq = p, fused = p;
+    RemovalLog seqLog, fusedLog;
+    adjustRadii(*phi, seq, settings);
+    const size_t pockets = deleteAtLocalMaxima(*phi, seq);
+    const auto counts = removeAndReincorporate(*phi, seq, settings, velocity, &seqLog);
+    const size_t beforeFar = seq.size();
+    deleteFarAndSurplus(*phi, seq, settings, /*surplus=*/false);
+    const size_t beforeOutside = seq.size();
+    deleteOutside(seq, domain, solid.get());
+    EXPECT_GE(pockets, 1u);
+    EXPECT_GT(counts.first, 10u);
+    EXPECT_GT(counts.second, 10u);
+    EXPECT_GT(beforeFar, beforeOutside);
+    EXPECT_GT(beforeOutside, seq.size());
+
+    EXPECT_EQ(settleMarkers(*phi, fused, settings, velocity, &fusedLog, domain, solid.get()),
+              counts);
+    ASSERT_EQ(fused.size(), seq.size());
+    EXPECT_EQ(fused.id, seq.id);
+    EXPECT_EQ(fused.kind, seq.kind);
+    EXPECT_EQ(fused.radius, seq.radius);
+    EXPECT_EQ(fused.position, seq.position);
+    EXPECT_EQ(fused.velocity, seq.velocity);
+    auto sameEvents = [](const std::vector<RemovalLog::Event>& a,
+                         const std::vector<RemovalLog::Event>& b) {
+        if (a.size() != b.size()) return false;
+        for (size_t k = 0; k < a.size(); ++k)
+            if (a[k].id != b[k].id || a[k].position != b[k].position ||
+                a[k].velocity != b[k].velocity)
+                return false;
+        return true;
+    };
+    EXPECT_TRUE(sameEvents(fusedLog.removedNegative, seqLog.removedNegative));
+    EXPECT_TRUE(sameEvents(fusedLog.rejoinedSpray, seqLog.rejoinedSpray));
+    EXPECT_TRUE(sameEvents(fusedLog.surfacedBubbles, seqLog.surfacedBubbles));
+    EXPECT_FALSE(seqLog.removedNegative.empty());
+}
+
+TEST(Particles, SortByLeafGivesTheLeafThenIdOrderFromShuffledAndFromNearlySortedInput)
+{
+    const double dx = 0.1;
+    const auto xform = openvdb::math::Transform::createLinearTransform(dx);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> pos(-3.0f, 5.0f), nudge(float(-0.6 * dx), float(0.6 * dx));
+    ParticleSet p;
+    for (int i = 0; i < 20000; ++i)
+        p.add(Vec3f(pos(rng), pos(rng), pos(rng)), Vec3f(float(i)), float(i), ParticleKind(i % 4));
+    // Shuffle, so ids are out of order within leaves.
+    std::vector<size_t> perm(p.size());
+    std::iota(perm.begin(), perm.end(), size_t(0));
+    std::shuffle(perm.begin(), perm.end(), rng);
+    ParticleSet shuffled;
+    for (size_t k : perm) {
+        shuffled.position.push_back(p.position[k]);
+        shuffled.velocity.push_back(p.velocity[k]);
+        shuffled.radius.push_back(p.radius[k]);
+        shuffled.id.push_back(p.id[k]);
+        shuffled.kind.push_back(p.kind[k]);
+        shuffled.age.push_back(p.age[k]);
+    }
+    auto leafOf = [&](const Vec3f& x) {
+        const Coord c = xform->worldToIndexCellCentered(Vec3d(x));
+        return Coord(c.x() & ~7, c.y() & ~7, c.z() & ~7);
+    };
+    auto expectLeafIdOrder = [&](const ParticleSet& s) {
+        for (size_t i = 0; i < s.size(); ++i) {
+            // Each particle's attributes travelled with it (they were made from its id).
+            ASSERT_EQ(s.radius[i], float(s.id[i]));
+            ASSERT_EQ(s.velocity[i], Vec3f(float(s.id[i])));
+            if (i == 0) continue;
+            const Coord a = leafOf(s.position[i - 1]), b = leafOf(s.position[i]);
+            ASSERT_TRUE(a < b || (a == b && s.id[i - 1] < s.id[i])) << i;
+        }
+        size_t covered = 0;
+        for (const auto& bucket : s.buckets) {
+            ASSERT_EQ(bucket.begin, covered);
+            ASSERT_LT(bucket.begin, bucket.end);
+            for (size_t i = bucket.begin; i < bucket.end; ++i)
+                ASSERT_EQ(leafOf(s.position[i]), bucket.origin);
+            covered = bucket.end;
+        }
+        EXPECT_EQ(covered, s.size());
+    };
+    shuffled.sortByLeaf(*xform);
+    expectLeafIdOrder(shuffled);
+    // A substep's motion: everything moves by up to 0.6 of a cell, some across leaf faces.
+    for (auto& x : shuffled.position) x += Vec3f(nudge(rng), nudge(rng), nudge(rng));
+    shuffled.sortByLeaf(*xform);
+    expectLeafIdOrder(shuffled);
 }

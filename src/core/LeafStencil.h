@@ -17,7 +17,7 @@
 
 namespace spindrift {
 
-/// The N^3 values from @a lo (inclusive) through @a acc.
+/// The N^3 values from @a lo (inclusive) through @a acc (N <= DIM of a leaf).
 template<int N, typename AccT, typename ValueT>
 void fetchBlock(AccT& acc, const openvdb::Coord& lo, ValueT (&v)[N][N][N])
 {
@@ -37,9 +37,24 @@ void fetchBlock(AccT& acc, const openvdb::Coord& lo, ValueT (&v)[N][N][N])
                 for (int k = 0; k < N; ++k) v[i][j][k] = data[base + i * sx + j * sy + k];
         return;
     }
+    // The block straddles leaves: probe each of the (up to 8) leaves it touches once, rather
+    // than walking the tree for every value; a tile or background region reads through @a acc.
+    const LeafT* leaves[8];
+    bool probed[8] = {false, false, false, false, false, false, false, false};
     for (int i = 0; i < N; ++i)
         for (int j = 0; j < N; ++j)
-            for (int k = 0; k < N; ++k) v[i][j][k] = acc.getValue(lo.offsetBy(i, j, k));
+            for (int k = 0; k < N; ++k) {
+                const openvdb::Coord c = lo.offsetBy(i, j, k);
+                const int slot = (((lo[0] & kMask) + i) >> LeafT::LOG2DIM) |
+                                 ((((lo[1] & kMask) + j) >> LeafT::LOG2DIM) << 1) |
+                                 ((((lo[2] & kMask) + k) >> LeafT::LOG2DIM) << 2);
+                if (!probed[slot]) {
+                    leaves[slot] = acc.probeConstLeaf(c);
+                    probed[slot] = true;
+                }
+                v[i][j][k] = leaves[slot] ? leaves[slot]->buffer().data()[LeafT::coordToOffset(c)]
+                                          : acc.getValue(c);
+            }
 }
 
 inline openvdb::Coord floorCoord(const openvdb::Vec3d& p)

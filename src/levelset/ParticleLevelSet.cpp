@@ -186,28 +186,66 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
 
 void reinitialize(FloatGrid& phi, const CoordBBox* domain) { reinitializeLevelSet(phi, domain); }
 
-void adjustRadii(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s)
+namespace {
+
+/// Which of the per-particle rules `settle` applies, in this order.
+struct SettleRules {
+    bool radii = false;       ///< adjustRadii
+    bool localMaxima = false; ///< deleteAtLocalMaxima
+    bool removal = false;     ///< removeAndReincorporate
+    bool far = false;         ///< deleteFarAndSurplus's band rule
+    const BBoxd* domain = nullptr; ///< deleteOutside, with @a solid
+    const FloatGrid* solid = nullptr;
+};
+
+/// True if a positive marker's sphere covers the centre of a cell where phi is a local maximum.
+bool coversLocalMaximum(Accessor& acc, const Vec3d& ijk, float radius, double dx)
 {
-    const math::Transform& xform = phi.transform();
-    const double dx = xform.voxelSize()[0];
-    const float rMin = float(s.radiusMin * dx), rMax = float(s.radiusMax * dx);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
-        Accessor acc(phi.tree());
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-            if (!isMarker(p.kind[i])) continue;
-            const float sd = sideOf(p.kind[i]) * sampleWorld(acc, xform, p.position[i]);
-            p.radius[i] = std::clamp(sd, rMin, rMax);
-        }
-    });
+    const float tolerance = float(1e-3 * dx);
+    auto isLocalMax = [&](const Coord& c) {
+        const float v = acc.getValue(c);
+        for (int a = 0; a < 3; ++a)
+            for (int s = -1; s <= 1; s += 2) {
+                Coord n = c;
+                n[a] += s;
+                if (acc.getValue(n) > v + tolerance) return false;
+            }
+        return true;
+    };
+    // The cell centres the sphere may cover are the corners of the particle's block.
+    const Coord base(int(std::floor(ijk[0])), int(std::floor(ijk[1])), int(std::floor(ijk[2])));
+    const double r2 = std::pow(double(radius) / dx, 2);
+    for (int d = 0; d < 8; ++d) {
+        const Coord c = base.offsetBy(d & 1, (d >> 1) & 1, (d >> 2) & 1);
+        if ((c.asVec3d() - ijk).lengthSqr() <= r2 && isLocalMax(c)) return true;
+    }
+    return false;
 }
 
-std::pair<size_t, size_t> removeAndReincorporate(
-    const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
-    const std::function<Vec3f(const Vec3f&)>& sampleVelocity, RemovalLog* log)
+bool isOutside(std::optional<Accessor>& solidAcc, const FloatGrid* solid, const BBoxd& domain,
+               const Vec3f& x)
+{
+    if (!domain.isInside(Vec3d(x))) return true;
+    return solidAcc && sampleWorld(*solidAcc, solid->transform(), x) < 0;
+}
+
+struct SettleCounts {
+    size_t removed = 0, rejoined = 0, deleted = 0;
+};
+
+/// The rules that follow the last correction, applied particle by particle with one phi sample
+/// each and one compaction. phi does not change between them, so this is exactly the result of
+/// running each rule as its own pass over all particles, in the order of SettleRules.
+SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
+                    const SettleRules& rules,
+                    const std::function<Vec3f(const Vec3f&)>* sampleVelocity, RemovalLog* log)
 {
     const math::Transform& xform = phi.transform();
     const double dx = xform.voxelSize()[0];
     const float rMin = float(s.radiusMin * dx), rMax = float(s.radiusMax * dx);
+    const float far = float((s.bandCells + 1) * dx);
+    const bool deletes = rules.localMaxima || rules.far || rules.domain;
+    std::vector<uint8_t> keep(deletes ? p.size() : 0, 1);
     std::atomic<size_t> removed{0}, rejoined{0};
     std::mutex logMutex;
     auto record = [&](std::vector<RemovalLog::Event>& list, size_t i) {
@@ -216,26 +254,42 @@ std::pair<size_t, size_t> removeAndReincorporate(
     };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
         Accessor acc(phi.tree());
+        std::optional<Accessor> solidAcc;
+        if (rules.solid) solidAcc.emplace(rules.solid->tree());
         for (size_t i = r.begin(); i != r.end(); ++i) {
+            const Vec3d ijk = xform.worldToIndex(Vec3d(p.position[i]));
+            const float d = sampleBox(acc, ijk);
             const float side = sideOf(p.kind[i]);
-            const float wrong = -side * sampleWorld(acc, xform, p.position[i]);
-            if (isMarker(p.kind[i])) {
-                if (s.removal && wrong > 1.5f * p.radius[i]) {
-                    p.kind[i] = side < 0 ? ParticleKind::Spray : ParticleKind::Bubble;
-                    p.velocity[i] = sampleVelocity(p.position[i]);
-                    if (log && side < 0) record(log->removedNegative, i);
-                    ++removed;
-                }
-            } else if (p.kind[i] == ParticleKind::Spray && log && !log->rejoinSpray) {
-                continue;
-            } else if (wrong < p.radius[i]) {
-                if (log)
-                    record(side < 0 ? log->rejoinedSpray : log->surfacedBubbles, i);
-                p.kind[i] = side < 0 ? ParticleKind::Negative : ParticleKind::Positive;
-                p.velocity[i] = Vec3f(0.0f);
-                p.radius[i] = std::clamp(p.radius[i], rMin, rMax);
-                ++rejoined;
+            if (rules.radii && isMarker(p.kind[i])) p.radius[i] = std::clamp(side * d, rMin, rMax);
+            if (rules.localMaxima && p.kind[i] == ParticleKind::Positive &&
+                coversLocalMaximum(acc, ijk, p.radius[i], dx)) {
+                keep[i] = 0;
+                continue; // deleted before removal sees it
             }
+            if (rules.removal) {
+                const float wrong = -side * d;
+                if (isMarker(p.kind[i])) {
+                    if (s.removal && wrong > 1.5f * p.radius[i]) {
+                        p.kind[i] = side < 0 ? ParticleKind::Spray : ParticleKind::Bubble;
+                        p.velocity[i] = (*sampleVelocity)(p.position[i]);
+                        if (log && side < 0) record(log->removedNegative, i);
+                        ++removed;
+                    }
+                } else if (p.kind[i] == ParticleKind::Spray && log && !log->rejoinSpray) {
+                    // spray stays spray
+                } else if (wrong < p.radius[i]) {
+                    if (log) record(side < 0 ? log->rejoinedSpray : log->surfacedBubbles, i);
+                    p.kind[i] = side < 0 ? ParticleKind::Negative : ParticleKind::Positive;
+                    p.velocity[i] = Vec3f(0.0f);
+                    p.radius[i] = std::clamp(p.radius[i], rMin, rMax);
+                    ++rejoined;
+                }
+            }
+            // Escaped markers are kept: they are the correction's evidence.
+            if (rules.far && isMarker(p.kind[i]) && side * d > far) keep[i] = 0;
+            if (rules.domain && keep[i] && isOutside(solidAcc, rules.solid, *rules.domain,
+                                                     p.position[i]))
+                keep[i] = 0;
         }
     });
     if (log) {
@@ -244,12 +298,56 @@ std::pair<size_t, size_t> removeAndReincorporate(
         std::sort(log->rejoinedSpray.begin(), log->rejoinedSpray.end(), byId);
         std::sort(log->surfacedBubbles.begin(), log->surfacedBubbles.end(), byId);
     }
-    return {removed.load(), rejoined.load()};
+    SettleCounts counts{removed.load(), rejoined.load(), 0};
+    if (deletes) {
+        const size_t before = p.size();
+        p.compact(keep);
+        counts.deleted = before - p.size();
+    }
+    return counts;
+}
+
+} // namespace
+
+void adjustRadii(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s)
+{
+    SettleRules rules;
+    rules.radii = true;
+    settle(phi, p, s, rules, nullptr, nullptr);
+}
+
+std::pair<size_t, size_t> removeAndReincorporate(
+    const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
+    const std::function<Vec3f(const Vec3f&)>& sampleVelocity, RemovalLog* log)
+{
+    SettleRules rules;
+    rules.removal = true;
+    const SettleCounts n = settle(phi, p, s, rules, &sampleVelocity, log);
+    return {n.removed, n.rejoined};
+}
+
+std::pair<size_t, size_t> settleMarkers(
+    const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
+    const std::function<Vec3f(const Vec3f&)>& sampleVelocity, RemovalLog* log,
+    const BBoxd& domain, const FloatGrid* solid)
+{
+    SettleRules rules;
+    rules.radii = rules.localMaxima = rules.removal = rules.far = true;
+    rules.domain = &domain;
+    rules.solid = solid;
+    const SettleCounts n = settle(phi, p, s, rules, &sampleVelocity, log);
+    return {n.removed, n.rejoined};
 }
 
 void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
                          bool surplus)
 {
+    if (!surplus) {
+        SettleRules rules;
+        rules.far = true;
+        settle(phi, p, s, rules, nullptr, nullptr);
+        return;
+    }
     const math::Transform& xform = phi.transform();
     const double dx = xform.voxelSize()[0];
     const float far = float((s.bandCells + 1) * dx);
@@ -283,39 +381,9 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
 
 size_t deleteAtLocalMaxima(const FloatGrid& phi, ParticleSet& p)
 {
-    const math::Transform& xform = phi.transform();
-    const double dx = xform.voxelSize()[0];
-    const float tolerance = float(1e-3 * dx);
-    std::vector<uint8_t> keep(p.size(), 1);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
-        Accessor acc(phi.tree());
-        auto isLocalMax = [&](const Coord& c) {
-            const float v = acc.getValue(c);
-            for (int a = 0; a < 3; ++a)
-                for (int s = -1; s <= 1; s += 2) {
-                    Coord n = c;
-                    n[a] += s;
-                    if (acc.getValue(n) > v + tolerance) return false;
-                }
-            return true;
-        };
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-            if (p.kind[i] != ParticleKind::Positive) continue;
-            // The cell centres the sphere may cover are the corners of the particle's block.
-            const Vec3d ijk = xform.worldToIndex(Vec3d(p.position[i]));
-            const Coord base(int(std::floor(ijk[0])), int(std::floor(ijk[1])),
-                             int(std::floor(ijk[2])));
-            const double r2 = std::pow(double(p.radius[i]) / dx, 2);
-            for (int d = 0; d < 8 && keep[i]; ++d) {
-                const Coord c = base.offsetBy(d & 1, (d >> 1) & 1, (d >> 2) & 1);
-                if ((c.asVec3d() - ijk).lengthSqr() <= r2 && isLocalMax(c))
-                    keep[i] = 0;
-            }
-        }
-    });
-    const size_t before = p.size();
-    p.compact(keep);
-    return before - p.size();
+    SettleRules rules;
+    rules.localMaxima = true;
+    return settle(phi, p, PlsSettings(), rules, nullptr, nullptr).deleted;
 }
 
 void deleteOutside(ParticleSet& p, const BBoxd& domain, const FloatGrid* solid)
@@ -324,11 +392,8 @@ void deleteOutside(ParticleSet& p, const BBoxd& domain, const FloatGrid* solid)
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
         std::optional<Accessor> acc;
         if (solid) acc.emplace(solid->tree());
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-            const Vec3d x(p.position[i]);
-            if (!domain.isInside(x)) keep[i] = 0;
-            else if (acc && sampleWorld(*acc, solid->transform(), p.position[i]) < 0) keep[i] = 0;
-        }
+        for (size_t i = r.begin(); i != r.end(); ++i)
+            if (isOutside(acc, solid, domain, p.position[i])) keep[i] = 0;
     });
     p.compact(keep);
 }

@@ -75,6 +75,15 @@ std::pair<size_t, size_t> removeAndReincorporate(
     const std::function<openvdb::Vec3f(const openvdb::Vec3f&)>& sampleVelocity,
     RemovalLog* log = nullptr);
 
+/// After the last correction, in one pass with one phi sample per particle and one compaction:
+/// adjustRadii, deleteAtLocalMaxima, removeAndReincorporate, deleteFarAndSurplus (no surplus)
+/// and deleteOutside, in that order. phi does not change between them, so the result is theirs
+/// exactly. Returns (removed, reincorporated).
+std::pair<size_t, size_t> settleMarkers(
+    const openvdb::FloatGrid& phi, ParticleSet& particles, const PlsSettings& s,
+    const std::function<openvdb::Vec3f(const openvdb::Vec3f&)>& sampleVelocity,
+    RemovalLog* log, const openvdb::BBoxd& domain, const openvdb::FloatGrid* solid);
+
 /// Delete markers farther than the band (+1 cell) from the interface, and surplus markers of
 /// over-full cells (the deepest first); delete every particle outside @a domain or inside @a
 /// solid. Refill is seedMarkers.

@@ -2,11 +2,11 @@
 #include <spindrift/Particles.h>
 
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
+#include <tbb/blocked_range.h>
 
 #include <algorithm>
 #include <numeric>
-#include <tuple>
+#include <cstdint>
 
 namespace spindrift {
 
@@ -73,40 +73,72 @@ template<typename T>
 void permute(std::vector<T>& v, const std::vector<size_t>& order)
 {
     std::vector<T> out(v.size());
-    tbb::parallel_for(size_t(0), order.size(), [&](size_t i) { out[i] = v[order[i]]; });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, order.size(), 4096), [&](const auto& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) out[i] = v[order[i]];
+    });
     v.swap(out);
 }
 } // namespace
 
 void ParticleSet::sortByLeaf(const math::Transform& xform)
 {
+    // A counting sort by leaf, then by id inside each leaf: the particles were sorted a substep
+    // ago and have moved less than a cell, so most leaves' runs arrive whole and in id order,
+    // and the result is exactly the (leaf, id) order a comparison sort gives.
     const size_t n = size();
-    std::vector<Coord> leaf(n);
-    const Int32 mask = ~Int32(FloatTree::LeafNodeType::DIM - 1);
-    tbb::parallel_for(size_t(0), n, [&](size_t i) {
-        const Coord c = xform.worldToIndexCellCentered(position[i]);
-        leaf[i] = Coord(c.x() & mask, c.y() & mask, c.z() & mask);
-    });
-    std::vector<size_t> order(n);
-    std::iota(order.begin(), order.end(), size_t(0));
-    tbb::parallel_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-        return std::make_tuple(leaf[a].x(), leaf[a].y(), leaf[a].z(), id[a]) <
-               std::make_tuple(leaf[b].x(), leaf[b].y(), leaf[b].z(), id[b]);
-    });
-    permute(position, order);
-    permute(velocity, order);
-    permute(radius, order);
-    permute(id, order);
-    permute(kind, order);
-    permute(age, order);
-    permute(leaf, order);
     buckets.clear();
-    for (size_t i = 0; i < n;) {
-        size_t j = i;
-        while (j < n && leaf[j] == leaf[i]) ++j;
-        buckets.push_back({leaf[i], i, j});
-        i = j;
+    if (n == 0) return;
+    const Int32 mask = ~Int32(FloatTree::LeafNodeType::DIM - 1);
+    std::vector<Coord> leaf(n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            const Coord c = xform.worldToIndexCellCentered(position[i]);
+            leaf[i] = Coord(c.x() & mask, c.y() & mask, c.z() & mask);
+        }
+    });
+    // The distinct leaves, in (x, y, z) order, from the heads of runs of equal leaves.
+    std::vector<Coord> heads;
+    for (size_t i = 0; i < n; ++i)
+        if (i == 0 || leaf[i] != leaf[i - 1]) heads.push_back(leaf[i]);
+    std::sort(heads.begin(), heads.end());
+    heads.erase(std::unique(heads.begin(), heads.end()), heads.end());
+    std::vector<uint32_t> slot(n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
+        size_t k = 0;
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            if (i == r.begin() || leaf[i] != leaf[i - 1])
+                k = size_t(std::lower_bound(heads.begin(), heads.end(), leaf[i]) - heads.begin());
+            slot[i] = uint32_t(k);
+        }
+    });
+    std::vector<size_t> start(heads.size() + 1, 0);
+    for (size_t i = 0; i < n; ++i) ++start[slot[i] + 1];
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    std::vector<size_t> order(n);
+    {
+        std::vector<size_t> next(start.begin(), start.end() - 1);
+        for (size_t i = 0; i < n; ++i) order[next[slot[i]]++] = i;
     }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, heads.size(), 64), [&](const auto& r) {
+        auto byId = [&](size_t a, size_t b) { return id[a] < id[b]; };
+        for (size_t b = r.begin(); b != r.end(); ++b) {
+            const auto first = order.begin() + std::ptrdiff_t(start[b]);
+            const auto last = order.begin() + std::ptrdiff_t(start[b + 1]);
+            if (!std::is_sorted(first, last, byId)) std::sort(first, last, byId);
+        }
+    });
+    bool identity = true;
+    for (size_t i = 0; i < n && identity; ++i) identity = order[i] == i;
+    if (!identity) {
+        permute(position, order);
+        permute(velocity, order);
+        permute(radius, order);
+        permute(id, order);
+        permute(kind, order);
+        permute(age, order);
+    }
+    buckets.reserve(heads.size());
+    for (size_t b = 0; b < heads.size(); ++b) buckets.push_back({heads[b], start[b], start[b + 1]});
 }
 
 } // namespace spindrift

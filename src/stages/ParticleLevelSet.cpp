@@ -130,23 +130,19 @@ public:
         const CoordBBox cells = s.cellBox();
         reinitialize(phi, &cells);
         correctWithEscapedMarkers(phi, p, solid);
-        adjustRadii(phi, p, mSettings);
-        deleteAtLocalMaxima(phi, p);
         const Vec3fGrid& mac = *s.velocity;
         RemovalLog log;
         const SpraySpec& spray = ctx.scene.spray;
         log.rejoinSpray = !(spray.twoWay() || spray.coupling == SpraySpec::Coupling::SphOnly) ||
                           spray.reincorporation.active(s.time);
-        removeAndReincorporate(phi, p, mSettings,
-                               [&mac](const Vec3f& x) { return MacSampler(mac)(x); }, &log);
+        const BBoxd domain(s.xform->indexToWorld(Vec3d(-0.5)),
+                           s.xform->indexToWorld(s.cells.asVec3d() - Vec3d(0.5)));
+        settleMarkers(phi, p, mSettings, [&mac](const Vec3f& x) { return MacSampler(mac)(x); },
+                      &log, domain, solid);
         if (spray.oneWay())
             for (const auto& e : log.removedNegative) s.sprayPending.push_back(e.id);
         if (spray.twoWay()) transferRejoinedMomentum(s, ctx.scene, log);
         if (spray.enabled() && spray.foamLifetime > 0) spawnFoam(s, log);
-        deleteFarAndSurplus(phi, p, mSettings, /*surplus=*/false);
-        const BBoxd domain(s.xform->indexToWorld(Vec3d(-0.5)),
-                           s.xform->indexToWorld(s.cells.asVec3d() - Vec3d(0.5)));
-        deleteOutside(p, domain, s.collider.get());
 
         // Reseed when the step ends a frame that is a multiple of reseed_frames.
         const int frameEnd = int(std::floor((s.time + ctx.dt) * mFps + 1e-6));
