@@ -41,23 +41,26 @@ Vec3d clampToDomain(Vec3d p, const Coord& cells)
 /// RK2 back-trace of index position @a p over @a h = dt/dx (index units per m/s), in sub-steps
 /// that each cross at most one cell: above CFL 1 a single midpoint step cuts across curved
 /// streamlines, and the level set loses volume (20 % of a dam break at CFL 50). At CFL <= 1 it
-/// is the one RK2 step, with no extra samples.
-template<typename AccT>
-Vec3d traceBack(AccT& vel, Vec3d p, double h, const Coord& cells)
+/// is the one RK2 step, with no extra samples. @a vel is a VelocityBlock.
+Vec3d traceBack(VelocityBlock& vel, Vec3d p, double h, const Coord& cells)
 {
     constexpr int kMaxSubsteps = 256;  // a CFL-256 step still ends; the last one takes the rest
     double left = h;
     for (int k = 0; k < kMaxSubsteps && left != 0.0; ++k) {
-        const Vec3d v = sampleVelocity(vel, p);
+        const Vec3d v = vel.velocity(p);
         const double cellsMoved = v.length() * std::abs(left);
         double step = left;
         if (cellsMoved > 1.0 && k + 1 < kMaxSubsteps) step = left / std::ceil(cellsMoved);
         const Vec3d mid = clampToDomain(p - 0.5 * step * v, cells);
-        p = clampToDomain(p - step * sampleVelocity(vel, mid), cells);
+        p = clampToDomain(p - step * vel.velocity(mid), cells);
         left = step == left ? 0.0 : left - step;
     }
     return p;
 }
+
+/// The halo a leaf's velocity block needs for traces of up to @a cellsMoved cells (a stencil
+/// reaches one cell beyond the trace's end); longer traces fall back to the tree.
+int traceHalo(double cellsMoved) { return std::clamp(int(std::ceil(cellsMoved)) + 1, 2, 6); }
 
 class AdvectStage final : public Stage {
 public:
@@ -75,74 +78,97 @@ public:
         const double h = ctx.dt / s.voxelSize();
         // What u^n carries out through open sides leaves the liquid volume's target too.
         s.volumeTarget = std::max(0.0, s.volumeTarget - ctx.dt * openSideOutflow(s, ctx.scene));
-        Vec3fTree::Ptr velocity = advectVelocity(s, h);
-        advectLevelSet(s, h);
+        const double cellsMoved = maxVelocity(*s.velocity) * std::abs(h);
+        Vec3fTree::Ptr velocity = advectVelocity(s, h, cellsMoved);
+        advectLevelSet(s, h, cellsMoved);
         s.velocity->setTree(velocity);
         fitVelocityTopology(s, mExtrapolation);
     }
 
 private:
-    /// Semi-Lagrangian advection of one velocity component field by @a h (may be negative for
-    /// the MacCormack backward step), reading @a src and writing @a dst on dst's topology.
-    static void semiLagrangian(const Vec3fTree& src, const Vec3fTree& velField, Vec3fTree& dst,
-                               double h, const Coord& cells)
+    /// Modified MacCormack on the faces: one forward trace per face gives the semi-Lagrangian
+    /// value and the clamp's extrema together; the backward step and the correction run only on
+    /// the faces that take it (beyond `maccormack_band` of the interface and colliders).
+    Vec3fTree::Ptr advectVelocity(const SimState& s, double h, double cellsMoved) const
     {
-        tree::LeafManager<Vec3fTree> leaves(dst);
-        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
-            tree::ValueAccessor<const Vec3fTree> vel(velField), in(src);
-            for (auto it = leaf.beginValueOn(); it; ++it) {
-                Vec3f u;
-                for (int a = 0; a < 3; ++a) {
-                    Vec3d face = it.getCoord().asVec3d();
-                    face[a] -= 0.5;
-                    u[a] = sampleComponent(in, a, traceBack(vel, face, h, cells));
-                }
-                it.setValue(u);
-            }
-        });
-    }
-
-    Vec3fTree::Ptr advectVelocity(const SimState& s, double h) const
-    {
+        using LeafT = Vec3fTree::LeafNodeType;
         const Vec3fTree& u0 = s.velocity->tree();
+        const int halo = traceHalo(cellsMoved);
         auto forward = std::make_shared<Vec3fTree>(u0);
-        semiLagrangian(u0, u0, *forward, h, s.cells);
-        if (!mMacCormack) return forward;
-
-        // Backward step from the forward result, then correct and clamp.
-        auto backward = std::make_shared<Vec3fTree>(u0);
-        semiLagrangian(*forward, u0, *backward, -h, s.cells);
-        const float bandWorld = float(mBand * s.voxelSize());
         tree::LeafManager<Vec3fTree> leaves(*forward);
-        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
-            tree::ValueAccessor<const Vec3fTree> vel(u0), back(*backward);
-            tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
-            std::unique_ptr<tree::ValueAccessor<const FloatTree>> solid;
-            if (s.collider) solid.reset(new tree::ValueAccessor<const FloatTree>(s.collider->tree()));
+        // Per leaf, for the faces MacCormack corrects: the forward stencil's extrema, and after
+        // the correction the corrected value (in lo).
+        struct Correction {
+            util::NodeMask<LeafT::LOG2DIM> on;
+            std::vector<Vec3f> lo, hi;
+        };
+        std::vector<Correction> corr(mMacCormack ? leaves.leafCount() : 0);
+        const float bandWorld = float(mBand * s.voxelSize());
+        leaves.foreach([&](LeafT& leaf, size_t n) {
+            VelocityBlock vel(u0, halo);
+            vel.load(leaf.origin());
+            std::optional<tree::ValueAccessor<const FloatTree>> phi, solid;
+            if (mMacCormack) {
+                phi.emplace(s.surface->tree());
+                if (s.collider) solid.emplace(s.collider->tree());
+                corr[n].lo.resize(LeafT::SIZE);
+                corr[n].hi.resize(LeafT::SIZE);
+            }
             for (auto it = leaf.beginValueOn(); it; ++it) {
                 const Coord ijk = it.getCoord();
-                if (std::abs(phi.getValue(ijk)) < bandWorld) continue; // first order near interface
-                if (solid && solid->getValue(ijk) < bandWorld) continue; // ... and colliders
-                Vec3f u = *it;
-                const Vec3f uOld = vel.getValue(ijk), uBack = back.getValue(ijk);
+                // First order near the interface and colliders.
+                const bool correct = mMacCormack && !(std::abs(phi->getValue(ijk)) < bandWorld) &&
+                                     !(solid && solid->getValue(ijk) < bandWorld);
+                Vec3f u, lo(0.0f), hi(0.0f);
                 for (int a = 0; a < 3; ++a) {
                     Vec3d face = ijk.asVec3d();
                     face[a] -= 0.5;
-                    float lo, hi;
-                    sampleComponent(vel, a, traceBack(vel, face, h, s.cells), &lo, &hi);
-                    const float corrected = u[a] + 0.5f * (uOld[a] - uBack[a]);
-                    u[a] = std::clamp(corrected, lo, hi);
+                    const Vec3d p = traceBack(vel, face, h, s.cells);
+                    u[a] = correct ? vel.component(a, p, &lo[a], &hi[a]) : vel.component(a, p);
                 }
                 it.setValue(u);
+                if (correct) {
+                    corr[n].on.setOn(it.pos());
+                    corr[n].lo[it.pos()] = lo;
+                    corr[n].hi[it.pos()] = hi;
+                }
             }
+        });
+        if (!mMacCormack) return forward;
+
+        // Backward from the forward result, then correct and clamp (into lo: forward is read
+        // by the neighbours' backward samples until every leaf is done).
+        leaves.foreach([&](const LeafT& leaf, size_t n) {
+            Correction& c = corr[n];
+            if (c.on.isOff()) return;
+            VelocityBlock vel(u0, halo), fwd(*forward, halo);
+            vel.load(leaf.origin());
+            fwd.load(leaf.origin());
+            for (auto it = c.on.beginOn(); it; ++it) {
+                const Index pos = it.pos();
+                const Coord ijk = leaf.offsetToGlobalCoord(pos);
+                const Vec3f u = leaf.getValue(pos), uOld = vel.accessor().getValue(ijk);
+                Vec3f out;
+                for (int a = 0; a < 3; ++a) {
+                    Vec3d face = ijk.asVec3d();
+                    face[a] -= 0.5;
+                    const float uBack = fwd.component(a, traceBack(vel, face, -h, s.cells));
+                    const float corrected = u[a] + 0.5f * (uOld[a] - uBack);
+                    out[a] = std::clamp(corrected, c.lo[pos][a], c.hi[pos][a]);
+                }
+                c.lo[pos] = out;
+            }
+        });
+        leaves.foreach([&](LeafT& leaf, size_t n) {
+            for (auto it = corr[n].on.beginOn(); it; ++it)
+                leaf.setValueOnly(it.pos(), corr[n].lo[it.pos()]);
         });
         return forward;
     }
 
-    void advectLevelSet(SimState& s, double h) const
+    void advectLevelSet(SimState& s, double h, double maxShift) const
     {
         const FloatTree& phi0 = s.surface->tree();
-        const double maxShift = maxVelocity(*s.velocity) * std::abs(h);
         const Vec3fTree& u = s.velocity->tree();
         // Ghost cells beyond walls copy the nearest domain cell (d phi / dn = 0: the surface
         // meets a wall at a right angle, so reinitialisation sees no corner to round off).
@@ -155,7 +181,7 @@ private:
         const CoordBBox domain = s.cellBox();
         resampleLevelSet(*s.surface, int(std::ceil(maxShift)) + 1, keep, [&] {
             return [&, in = tree::ValueAccessor<const FloatTree>(phi0),
-                    vel = tree::ValueAccessor<const Vec3fTree>(u),
+                    vel = VelocityBlock(u, traceHalo(maxShift)),
                     solid = s.collider ? std::optional<tree::ValueAccessor<const FloatTree>>(
                                              s.collider->tree())
                                        : std::nullopt](const Coord& c) mutable -> float {
@@ -175,6 +201,8 @@ private:
                         else outside = std::max(outside, (c[a] - s.cells[a] + 1) * dx);
                     }
                 }
+                const Coord leaf = VelocityBlock::leafOf(c);
+                if (!vel.loaded() || vel.leafOrigin() != leaf) vel.load(leaf);
                 const Vec3d back = traceBack(vel, inside.asVec3d(), h, s.cells);
                 float v = sampleLevelSet(in, back);
                 if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
