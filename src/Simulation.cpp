@@ -277,6 +277,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         stats.pressureUnknowns = diag.pressureUnknowns;
         stats.pressureIterationsTotal += diag.pressureIterations;
         stats.pressureSolveSeconds += diag.pressureSolveSeconds;
+        stats.pressureSetupSeconds += diag.pressureSetupSeconds;
         stats.maxVolumeDivergence =
             std::max(stats.maxVolumeDivergence, std::abs(diag.volumeDivergence));
         if (hasNonFinite(*mState.velocity) || hasNonFinite(*mState.surface) ||

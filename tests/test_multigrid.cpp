@@ -163,3 +163,24 @@ TEST(Multigrid, VaryingCoefficientsAndInteriorDirichletCellsConverge)
     EXPECT_LT(relativeDifference(qm, qj), 1e-4);
     std::printf("mg %d iterations, jacobi %d\n", mg.iterations, jac.iterations);
 }
+
+TEST(Multigrid, ReusedStorageSolvesEachSystemExactlyAsAFreshHierarchy)
+{
+    // A stage keeps one MultigridStorage across substeps whose systems change size and
+    // coefficients: larger, smaller, then larger again. Each solve must be the fresh one's,
+    // to the bit: no stale level, row or coarsest factorisation may leak between them.
+    MultigridStorage storage;
+    const SolverSpec s = solver(SolverSpec::Preconditioner::Multigrid);
+    for (const auto& [N, varying] : {std::pair<int, bool>{40, true}, {20, false}, {9, true},
+                                     {36, false}}) {
+        const System sys(N, varying);
+        PoissonVector reused(sys.A->numRows(), 0.0), fresh(sys.A->numRows(), 0.0);
+        double setup = -1;
+        const auto a = solvePoisson(*sys.A, sys.b, reused, s, *sys.index, &setup, &storage);
+        const auto b = solvePoisson(*sys.A, sys.b, fresh, s, *sys.index);
+        EXPECT_TRUE(a.success) << N;
+        EXPECT_EQ(a.iterations, b.iterations) << N;
+        EXPECT_GE(setup, 0.0) << N;
+        for (Index32 i = 0; i < reused.size(); ++i) ASSERT_EQ(reused[i], fresh[i]) << N << " " << i;
+    }
+}

@@ -29,6 +29,7 @@ struct SubstepDiagnostics {
     bool pressureConverged = true;
     uint64_t pressureUnknowns = 0;
     double pressureSolveSeconds = 0; ///< CG alone (assembly excluded)
+    double pressureSetupSeconds = 0; ///< of which building the preconditioner
     double volumeDivergence = 0;     ///< divergence volume control asked of the liquid (1/s)
 };
 
@@ -53,6 +54,7 @@ struct FrameStats {
     uint64_t pressureUnknowns = 0;   ///< liquid cells in the last solve
     int pressureIterationsTotal = 0; ///< summed over the substeps
     double pressureSolveSeconds = 0; ///< CG time summed over the substeps
+    double pressureSetupSeconds = 0; ///< of which building the preconditioner
     uint64_t markerParticles = 0, sprayParticles = 0, bubbleParticles = 0, foamParticles = 0,
              mistParticles = 0;
     int spraySubsteps = 0;      ///< one-way: the spray pass's substeps this frame

@@ -46,6 +46,8 @@ std::string cornerColumnScene(const char* size, int frames)
 
 namespace {
 
+constexpr double kBytesPerMB = 1048576.0; ///< stateMemoryMB's unit
+
 /// The default scene's dam break with @a cells across x, in a domain @a scale times longer and
 /// taller (x, y). The column spans the domain's depth (z) either way, so it touches the same
 /// walls and, for the 6 bench frames, reaches neither the far wall nor the top: the water and its
@@ -66,17 +68,17 @@ Scene damBreak(int cells, double scale, int frames, bool pls = true,
 }
 
 /// A cube of @a cells^3 liquid cells in a tank open at the top, for the CG measurements.
-Scene liquidCube(int cells, const char* preconditioner)
+Scene liquidCube(int cells, const char* preconditioner, int frames = 1)
 {
     char text[1024];
     const double dx = 1.0 / cells;
     std::snprintf(text, sizeof(text), R"({ "name": "bench_cg",
         "domain": { "min": [0,0,0], "max": [1,%.17g,1], "voxel_size": %.17g },
-        "time": { "fps": 1000, "frames": 1 },
+        "time": { "fps": 1000, "frames": %d },
         "solver": { "preconditioner": "%s", "pressure_tolerance": 1e-6,
                     "pressure_max_iterations": 20000 },
         "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [1,1,1] } ] } })",
-                  1.0 + 4 * dx, dx, preconditioner);
+                  1.0 + 4 * dx, dx, frames, preconditioner);
     return parseScene(text, "/");
 }
 
@@ -620,8 +622,9 @@ void benchDamBreak(Report& report, const BenchOptions& options)
     const int frames = 6;
     Table& t = report.table("Dam break (default scene geometry), " + std::to_string(frames) +
                                 " frames at 24 fps, wall time",
-                            {"cells across", "level set", "s/frame", "state MB", "advect %",
-                             "forces %", "project %", "extrapolate %", "particle level set %"});
+                            {"cells across", "level set", "s/frame", "state MB",
+                             "grid bytes / active voxel", "advect %", "forces %", "project %",
+                             "extrapolate %", "particle level set %"});
     std::vector<std::pair<int, DamResult>> withPls;
     for (int n : damSizes(options))
         for (bool pls : {false, true}) {
@@ -630,8 +633,13 @@ void benchDamBreak(Report& report, const BenchOptions& options)
             auto share = [&](const char* s) {
                 return r.stageShare.count(s) ? r.stageShare.at(s) : 0.0;
             };
+            // The grids' bytes (the state less its particles) per level-set and velocity
+            // active voxel: what the sparse trees cost, their pressure and topology included.
+            const double gridBytes = r.stateMB * kBytesPerMB - r.particleBytes;
             t.add({integer(n), pls ? "particle" : "plain", num(r.secondsPerFrame, "%.3f"),
-                   num(r.stateMB, "%.1f"), num(share("advect"), "%.0f"),
+                   num(r.stateMB, "%.1f"),
+                   num(gridBytes / double(std::max<uint64_t>(1, r.liquidVoxels)), "%.0f"),
+                   num(share("advect"), "%.0f"),
                    num(share("applyForces"), "%.0f"), num(share("project"), "%.0f"),
                    num(share("extrapolate"), "%.0f"),
                    num(share("advectParticles") + share("correctLevelSet"), "%.0f")});
@@ -651,19 +659,22 @@ void benchDamBreak(Report& report, const BenchOptions& options)
 void benchSparseBox(Report& report)
 {
     const int frames = 6;
-    Table& t = report.table("Sparse scaling: the same water in a domain of 8x the box volume "
-                            "(64 cells across the tight box; 2.83x longer and taller)",
-                            {"domain", "s/frame", "state MB", "active voxels"});
-    // Run both after the tables above so neither pays the process's warm-up.
-    report.progress("sparse scaling, tight and 8x volume");
+    Table& t = report.table("Sparse scaling: the same water in a domain of 8x and 64x the box "
+                            "volume (64 cells across the tight box; 2.83x and 8x longer and "
+                            "taller)",
+                            {"domain", "s/frame", "state MB", "active voxels", "time ratio",
+                             "memory ratio"});
+    // Run all after the tables above so none pays the process's warm-up.
+    report.progress("sparse scaling, tight, 8x and 64x volume");
     const DamResult tight = runDam(64, 1.0, frames);
-    const DamResult wide = runDam(64, std::sqrt(8.0), frames);
-    t.add({"tight", num(tight.secondsPerFrame, "%.3f"), num(tight.stateMB, "%.1f"),
-           integer(tight.liquidVoxels)});
-    t.add({"8x volume", num(wide.secondsPerFrame, "%.3f"), num(wide.stateMB, "%.1f"),
-           integer(wide.liquidVoxels)});
-    t.add({"ratio", num(wide.secondsPerFrame / tight.secondsPerFrame, "%.2f"),
-           num(wide.stateMB / tight.stateMB, "%.2f"), ""});
+    for (const auto& [name, scale] : {std::pair<const char*, double>{"tight", 1.0},
+                                      {"8x volume", std::sqrt(8.0)},
+                                      {"64x volume", 8.0}}) {
+        const DamResult r = scale == 1.0 ? tight : runDam(64, scale, frames);
+        t.add({name, num(r.secondsPerFrame, "%.3f"), num(r.stateMB, "%.1f"),
+               integer(r.liquidVoxels), num(r.secondsPerFrame / tight.secondsPerFrame, "%.2f"),
+               num(r.stateMB / tight.stateMB, "%.2f")});
+    }
 }
 
 struct ColumnRuns {
@@ -722,26 +733,34 @@ void benchCg(Report& report, const BenchOptions& options, double bandwidthGBs)
 {
     Table& t = report.table("Pressure CG to 1e-6 relative residual (|r|inf/|b|inf), liquid "
                             "cube, open top",
-                            {"liquid cells", "preconditioner", "iterations", "solve s",
-                             "ns / iteration / cell", "bytes/iteration floor", "x floor"});
+                            {"liquid cells", "preconditioner", "iterations", "solve s", "setup s",
+                             "ns / iteration / cell", "bytes/iteration floor",
+                             "x floor (iterations)", "x floor (setup included)"});
     std::vector<int> cubes{64};
     if (!options.quick) cubes.insert(cubes.end(), {128, 256});
     for (int n : cubes)
         for (const char* pc : {"mg", "ic", "jacobi"}) {
             if (n > 128 && std::string(pc) != "mg") continue;  // minutes each: mg only
             report.progress("CG " + std::to_string(n) + "^3 " + pc);
-            Simulation sim(liquidCube(n, pc));
+            // The second frame's solve: the first pays for fresh memory (page faults, a
+            // third of the multigrid's setup at 64^3), which a running simulation does not.
+            Simulation sim(liquidCube(n, pc, 2));
+            sim.advanceFrame();
             const FrameStats st = sim.advanceFrame();
             const uint64_t cells = std::max<uint64_t>(1, st.pressureUnknowns);
-            const double perIt = st.pressureSolveSeconds / std::max(1, st.pressureIterationsTotal);
+            const int its = std::max(1, st.pressureIterationsTotal);
+            // The iterations alone, and with the preconditioner's setup spread over them.
+            const double perIt = (st.pressureSolveSeconds - st.pressureSetupSeconds) / its;
+            const double perItSetup = st.pressureSolveSeconds / its;
             const double bytes =
                 pcgBytesPerIteration(st.pressureUnknowns, std::string(pc) == "mg");
             const double floorSeconds = bandwidthGBs > 0 ? bytes / (bandwidthGBs * 1e9) : 0.0;
             t.add({std::to_string(st.pressureUnknowns) + " (" + std::to_string(n) + "^3)", pc,
                    integer(uint64_t(st.pressureIterationsTotal)),
-                   num(st.pressureSolveSeconds, "%.2f"), num(perIt / double(cells) * 1e9, "%.1f"),
-                   num(bytes, "%.3g"),
-                   floorSeconds > 0 ? num(perIt / floorSeconds, "%.1f") : Cell("")});
+                   num(st.pressureSolveSeconds, "%.2f"), num(st.pressureSetupSeconds, "%.3f"),
+                   num(perIt / double(cells) * 1e9, "%.1f"), num(bytes, "%.3g"),
+                   floorSeconds > 0 ? num(perIt / floorSeconds, "%.1f") : Cell(""),
+                   floorSeconds > 0 ? num(perItSetup / floorSeconds, "%.1f") : Cell("")});
         }
 }
 

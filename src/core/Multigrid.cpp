@@ -4,6 +4,8 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include <openvdb/tree/LeafManager.h>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -28,37 +30,82 @@ constexpr int kCoarsestSweeps = 8;
 constexpr double kMinReduction = 1.6;
 constexpr int kMaxLevels = 16;
 
+/// std::allocator that leaves new elements uninitialised: a level's arrays are written in full
+/// by parallel loops, and zeroing them first (serially, page by page) cost more than the setup.
+template<typename T>
+struct NoInit : std::allocator<T> {
+    template<typename U>
+    struct rebind {
+        using other = NoInit<U>;
+    };
+    NoInit() = default;
+    template<typename U>
+    NoInit(const NoInit<U>&) noexcept {}
+    template<typename U>
+    void construct(U* p) noexcept(std::is_nothrow_default_constructible<U>::value)
+    {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template<typename U, typename... Args>
+    void construct(U* p, Args&&... args)
+    {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+};
+template<typename T>
+using Buffer = std::vector<T, NoInit<T>>;
+
 /// One level: its operator in CSR form (diagonal first in each row), its cells, and the
 /// aggregate each cell belongs to on the next level.
 struct Level {
     size_t n = 0;
-    std::vector<Index32> start;   ///< n + 1 row offsets
-    std::vector<Index32> column;
-    std::vector<double> value;
-    std::vector<double> invDiag;
-    std::vector<Coord> cell;      ///< cell of each unknown (index space of this level)
-    std::vector<Index32> red, black;
-    std::vector<Index32> parent;  ///< row on the next level (empty on the coarsest)
-    std::vector<Index32> childStart, children; ///< rows of the level above, by aggregate
-    std::vector<double> x, b, r;  ///< work vectors
+    Buffer<Index32> start;   ///< n + 1 row offsets
+    Buffer<Index32> column;
+    Buffer<double> value;
+    Buffer<double> invDiag;
+    std::vector<Coord> cell; ///< cell of each unknown (index space of this level)
+    Buffer<Index32> red, black;
+    Buffer<Index32> parent;  ///< row on the next level (empty on the coarsest)
+    Buffer<Index32> childStart, children; ///< rows of the level above, by aggregate
+    Buffer<double> x, b, r;  ///< work vectors (x is zeroed where a cycle starts)
+    Buffer<Index32> scratchColumn; ///< the Galerkin product's fixed-width rows
+    Buffer<double> scratchValue;
 
     void finish()
     {
         invDiag.resize(n);
-        red.clear();
-        black.clear();
-        for (size_t i = 0; i < n; ++i) {
-            invDiag[i] = 1.0 / value[start[i]];
-            const Coord& c = cell[i];
-            ((c.x() + c.y() + c.z()) & 1 ? black : red).push_back(Index32(i));
+        // The colours' row lists in ascending order, in two parallel passes over blocks.
+        constexpr size_t kBlock = 4096;
+        const size_t blocks = (n + kBlock - 1) / kBlock;
+        std::vector<size_t> redAt(blocks + 1, 0), blackAt(blocks + 1, 0);
+        auto isBlack = [&](size_t i) { return ((cell[i].x() + cell[i].y() + cell[i].z()) & 1) != 0; };
+        tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
+            size_t reds = 0;
+            for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i) {
+                invDiag[i] = 1.0 / value[start[i]];
+                reds += isBlack(i) ? 0 : 1;
+            }
+            redAt[k + 1] = reds;
+            blackAt[k + 1] = std::min(n, (k + 1) * kBlock) - k * kBlock - reds;
+        });
+        for (size_t k = 0; k < blocks; ++k) {
+            redAt[k + 1] += redAt[k];
+            blackAt[k + 1] += blackAt[k];
         }
-        x.assign(n, 0.0);
-        b.assign(n, 0.0);
-        r.assign(n, 0.0);
+        red.resize(redAt.back());
+        black.resize(blackAt.back());
+        tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
+            size_t nr = redAt[k], nb = blackAt[k];
+            for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i)
+                (isBlack(i) ? black[nb++] : red[nr++]) = Index32(i);
+        });
+        x.resize(n);
+        b.resize(n);
+        r.resize(n);
     }
 
     /// One Gauss-Seidel pass over the rows of one colour: they share no entry, so in parallel.
-    void relax(const std::vector<Index32>& rows)
+    void relax(const Buffer<Index32>& rows)
     {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, rows.size(), 512), [&](const auto& rg) {
             for (size_t k = rg.begin(); k != rg.end(); ++k) {
@@ -82,25 +129,87 @@ struct Level {
     }
 };
 
+/// Number the aggregates (c >> 1) of @a fine's cells in the order its rows first reach them,
+/// into fine.parent and coarse.cell. Rows follow VDB leaves, so on the finest levels the cells
+/// of one aligned block of 2^shift cells (a leaf at level 0, shift 3) are one contiguous run of
+/// rows, and an aggregate never leaves its block: each run numbers its own aggregates in
+/// parallel, then the runs' counts are summed in order, the same numbering a serial pass
+/// gives. If the runs are not so (a coarse level, or rows in another order), it is serial.
+void numberAggregates(Level& fine, Level& coarse, int shift)
+{
+    const size_t n = fine.n;
+    coarse.cell.clear();
+    fine.parent.resize(n);
+    std::vector<size_t> runStart;
+    if (shift >= 1) {
+        auto block = [&](size_t i) {
+            const Coord& c = fine.cell[i];
+            return Coord(c.x() >> shift, c.y() >> shift, c.z() >> shift);
+        };
+        for (size_t i = 0; i < n; ++i)
+            if (i == 0 || block(i) != block(i - 1)) runStart.push_back(i);
+        // Valid only if no block's rows are split into two runs.
+        std::vector<Coord> blocks(runStart.size());
+        for (size_t r = 0; r < runStart.size(); ++r) blocks[r] = block(runStart[r]);
+        std::sort(blocks.begin(), blocks.end());
+        if (std::adjacent_find(blocks.begin(), blocks.end()) != blocks.end()) runStart.clear();
+    }
+    if (runStart.empty()) {
+        Int32Tree ids(-1);
+        tree::ValueAccessor<Int32Tree> acc(ids);
+        for (size_t i = 0; i < n; ++i) {
+            const Coord& c = fine.cell[i];
+            const Coord cc(c.x() >> 1, c.y() >> 1, c.z() >> 1);
+            Int32 id = acc.getValue(cc);
+            if (id < 0) {
+                id = Int32(coarse.cell.size());
+                acc.setValue(cc, id);
+                coarse.cell.push_back(cc);
+            }
+            fine.parent[i] = Index32(id);
+        }
+        return;
+    }
+    runStart.push_back(n);
+    const size_t runs = runStart.size() - 1;
+    const int side = 1 << (shift - 1); // aggregates across a block
+    std::vector<Index32> count(runs + 1, 0);
+    // First pass: local ids (in fine.parent) and each run's count.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, runs, 16), [&](const auto& rg) {
+        std::vector<Int32> local(size_t(side) * side * side);
+        for (size_t r = rg.begin(); r != rg.end(); ++r) {
+            std::fill(local.begin(), local.end(), -1);
+            Int32 next = 0;
+            for (size_t i = runStart[r]; i < runStart[r + 1]; ++i) {
+                const Coord& c = fine.cell[i];
+                const int x = (c.x() >> 1) & (side - 1), y = (c.y() >> 1) & (side - 1),
+                          z = (c.z() >> 1) & (side - 1);
+                Int32& id = local[(size_t(x) * side + size_t(y)) * side + size_t(z)];
+                if (id < 0) id = next++;
+                fine.parent[i] = Index32(id);
+            }
+            count[r + 1] = Index32(next);
+        }
+    });
+    for (size_t r = 0; r < runs; ++r) count[r + 1] += count[r];
+    coarse.cell.resize(count.back());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, runs, 16), [&](const auto& rg) {
+        for (size_t r = rg.begin(); r != rg.end(); ++r)
+            for (size_t i = runStart[r]; i < runStart[r + 1]; ++i) {
+                const Index32 id = fine.parent[i] + count[r];
+                fine.parent[i] = id;
+                const Coord& c = fine.cell[i];
+                coarse.cell[id] = Coord(c.x() >> 1, c.y() >> 1, c.z() >> 1);
+            }
+    });
+}
+
 /// The next level: cells (i >> 1, j >> 1, k >> 1), numbered in the order the fine rows reach
 /// them (fine rows follow VDB leaves, so aggregates stay leaf-local), operator P^T A P / 2.
-Level coarsen(Level& fine)
+/// @a shift: log2 of the aligned blocks whose rows are contiguous (3 at the finest level).
+void coarsen(Level& fine, Level& coarse, int shift)
 {
-    Level coarse;
-    Int32Tree ids(-1);
-    tree::ValueAccessor<Int32Tree> acc(ids);
-    fine.parent.resize(fine.n);
-    for (size_t i = 0; i < fine.n; ++i) {
-        const Coord& c = fine.cell[i];
-        const Coord cc(c.x() >> 1, c.y() >> 1, c.z() >> 1);
-        Int32 id = acc.getValue(cc);
-        if (id < 0) {
-            id = Int32(coarse.cell.size());
-            acc.setValue(cc, id);
-            coarse.cell.push_back(cc);
-        }
-        fine.parent[i] = Index32(id);
-    }
+    numberAggregates(fine, coarse, shift);
     coarse.n = coarse.cell.size();
     // Children of each aggregate, by a counting sort on the parent.
     fine.childStart.assign(coarse.n + 1, 0);
@@ -108,14 +217,16 @@ Level coarsen(Level& fine)
     for (size_t k = 0; k < coarse.n; ++k) fine.childStart[k + 1] += fine.childStart[k];
     fine.children.resize(fine.n);
     {
-        std::vector<Index32> fill(fine.childStart.begin(), fine.childStart.end() - 1);
+        Buffer<Index32> fill(fine.childStart.begin(), fine.childStart.end() - 1);
         for (size_t i = 0; i < fine.n; ++i) fine.children[fill[fine.parent[i]]++] = Index32(i);
     }
     // Galerkin rows: a 7-point fine stencil couples only face-adjacent blocks, so each coarse
     // row has at most 7 entries, the diagonal first.
     constexpr int kStencil = 7;
-    std::vector<Index32> cols(coarse.n * kStencil);
-    std::vector<double> vals(coarse.n * kStencil);
+    Buffer<Index32>& cols = coarse.scratchColumn;
+    Buffer<double>& vals = coarse.scratchValue;
+    cols.resize(coarse.n * kStencil);
+    vals.resize(coarse.n * kStencil);
     std::vector<uint8_t> sizes(coarse.n, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, coarse.n, 256), [&](const auto& rg) {
         for (size_t I = rg.begin(); I != rg.end(); ++I) {
@@ -145,19 +256,21 @@ Level coarsen(Level& fine)
     for (size_t I = 0; I < coarse.n; ++I) coarse.start[I + 1] = coarse.start[I] + sizes[I];
     coarse.column.resize(coarse.start.back());
     coarse.value.resize(coarse.start.back());
-    for (size_t I = 0; I < coarse.n; ++I)
-        for (int k = 0; k < sizes[I]; ++k) {
-            coarse.column[coarse.start[I] + k] = cols[I * kStencil + k];
-            coarse.value[coarse.start[I] + k] = vals[I * kStencil + k];
-        }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, coarse.n, 1024), [&](const auto& rg) {
+        for (size_t I = rg.begin(); I != rg.end(); ++I)
+            for (int k = 0; k < sizes[I]; ++k) {
+                coarse.column[coarse.start[I] + k] = cols[I * kStencil + k];
+                coarse.value[coarse.start[I] + k] = vals[I * kStencil + k];
+            }
+    });
     coarse.finish();
-    return coarse;
 }
 
 } // namespace
 
-struct MultigridPreconditioner::Hierarchy {
-    std::vector<Level> levels;
+struct MultigridHierarchy {
+    std::vector<Level> levels; ///< may hold more than `used` (kept for their arrays)
+    size_t used = 0;
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> coarsest;
     bool direct = true;
     bool valid = false;
@@ -165,7 +278,7 @@ struct MultigridPreconditioner::Hierarchy {
     void vcycle(size_t l)
     {
         Level& L = levels[l];
-        if (l + 1 == levels.size()) {
+        if (l + 1 == used) {
             if (direct) {
                 Eigen::Map<const Eigen::VectorXd> b(L.b.data(), Eigen::Index(L.n));
                 Eigen::Map<Eigen::VectorXd>(L.x.data(), Eigen::Index(L.n)) = coarsest.solve(b);
@@ -199,17 +312,31 @@ struct MultigridPreconditioner::Hierarchy {
     }
 };
 
-MultigridPreconditioner::MultigridPreconditioner(const PoissonMatrix& A, const Int32Tree& index)
-    : math::pcg::Preconditioner<double>(A), mH(std::make_unique<Hierarchy>())
+MultigridStorage::MultigridStorage() = default;
+MultigridStorage::~MultigridStorage() = default;
+
+MultigridPreconditioner::MultigridPreconditioner(const PoissonMatrix& A, const Int32Tree& index,
+                                                 MultigridStorage* storage)
+    : math::pcg::Preconditioner<double>(A), mStorage(storage)
 {
+    if (storage && storage->mH) mH = std::move(storage->mH);
+    else mH = std::make_unique<MultigridHierarchy>();
+    mH->used = 0;
+    mH->valid = false;
+    mH->direct = true;
     const size_t n = A.numRows();
-    Level fine;
+    if (mH->levels.empty()) mH->levels.emplace_back();
+    Level& fine = mH->levels.front();
     fine.n = n;
     fine.cell.resize(n);
-    for (auto it = index.cbeginValueOn(); it; ++it)
-        if (*it >= 0 && size_t(*it) < n) fine.cell[size_t(*it)] = it.getCoord();
+    tree::LeafManager<const Int32Tree> indexLeaves(index);
+    indexLeaves.foreach([&](const Int32Tree::LeafNodeType& leaf, size_t) {
+        for (auto it = leaf.cbeginValueOn(); it; ++it)
+            if (*it >= 0 && size_t(*it) < n) fine.cell[size_t(*it)] = it.getCoord();
+    });
     // The matrix in CSR, the diagonal first in each row.
-    fine.start.assign(n + 1, 0);
+    fine.start.resize(n + 1);
+    fine.start[0] = 0;
     for (size_t i = 0; i < n; ++i) fine.start[i + 1] = fine.start[i] + A.getConstRow(Index32(i)).size();
     fine.column.resize(fine.start.back());
     fine.value.resize(fine.start.back());
@@ -234,16 +361,21 @@ MultigridPreconditioner::MultigridPreconditioner(const PoissonMatrix& A, const I
     });
     if (!ok || n == 0) return;
     fine.finish();
-    mH->levels.push_back(std::move(fine));
-    while (mH->levels.back().n > kCoarsest && int(mH->levels.size()) < kMaxLevels) {
-        Level next = coarsen(mH->levels.back());
-        if (double(mH->levels.back().n) / double(next.n) < kMinReduction) {
-            mH->levels.back().parent.clear();
+    mH->used = 1;
+    auto& levels = mH->levels;
+    while (levels[mH->used - 1].n > kCoarsest && int(mH->used) < kMaxLevels) {
+        const size_t l = mH->used - 1;
+        if (levels.size() <= l + 1) levels.emplace_back();
+        const int shift = int(Int32Tree::LeafNodeType::LOG2DIM) - int(l);
+        coarsen(levels[l], levels[l + 1], shift);
+        if (double(levels[l].n) / double(levels[l + 1].n) < kMinReduction) {
+            levels[l].parent.clear();
             break;
         }
-        mH->levels.push_back(std::move(next));
+        ++mH->used;
     }
-    const Level& C = mH->levels.back();
+    levels[mH->used - 1].parent.clear();
+    const Level& C = levels[mH->used - 1];
     if (C.n > kLargestDirect) {
         mH->direct = false;
         mH->valid = true;
@@ -260,7 +392,10 @@ MultigridPreconditioner::MultigridPreconditioner(const PoissonMatrix& A, const I
     mH->valid = mH->coarsest.info() == Eigen::Success;
 }
 
-MultigridPreconditioner::~MultigridPreconditioner() = default;
+MultigridPreconditioner::~MultigridPreconditioner()
+{
+    if (mStorage) mStorage->mH = std::move(mH);
+}
 
 bool MultigridPreconditioner::isValid() const { return mH->valid; }
 
@@ -275,7 +410,7 @@ void MultigridPreconditioner::apply(const PoissonVector& r, PoissonVector& z)
 std::vector<size_t> MultigridPreconditioner::levelSizes() const
 {
     std::vector<size_t> sizes;
-    for (const Level& l : mH->levels) sizes.push_back(l.n);
+    for (size_t l = 0; l < mH->used; ++l) sizes.push_back(mH->levels[l].n);
     return sizes;
 }
 

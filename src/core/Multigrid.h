@@ -16,10 +16,27 @@
 
 namespace spindrift {
 
+struct MultigridHierarchy;
+
+/// What a caller keeps between solves so that each hierarchy reuses the last one's arrays: a
+/// fresh allocation is zeroed and first touched page by page, which was most of the setup's
+/// time at 128^3 (0.6 s a solve). Holds one hierarchy's memory while no solve runs.
+class MultigridStorage {
+public:
+    MultigridStorage();
+    ~MultigridStorage();
+
+private:
+    friend class MultigridPreconditioner;
+    std::unique_ptr<MultigridHierarchy> mH;
+};
+
 class MultigridPreconditioner final : public openvdb::math::pcg::Preconditioner<double> {
 public:
-    /// @a index gives each unknown's cell (its value is the row of @a A).
-    MultigridPreconditioner(const PoissonMatrix& A, const openvdb::Int32Tree& index);
+    /// @a index gives each unknown's cell (its value is the row of @a A). @a storage, if given,
+    /// lends its arrays for the hierarchy and gets them back when this is destroyed.
+    MultigridPreconditioner(const PoissonMatrix& A, const openvdb::Int32Tree& index,
+                            MultigridStorage* storage = nullptr);
     ~MultigridPreconditioner() override;
 
     bool isValid() const override;
@@ -30,8 +47,8 @@ public:
     std::vector<size_t> levelSizes() const;
 
 private:
-    struct Hierarchy;
-    std::unique_ptr<Hierarchy> mH;
+    std::unique_ptr<MultigridHierarchy> mH;
+    MultigridStorage* mStorage;
 };
 
 } // namespace spindrift

@@ -12,6 +12,7 @@
 #include <openvdb/util/NullInterrupter.h>
 
 #include <algorithm>
+#include <chrono>
 #include <deque>
 #include <memory>
 
@@ -128,21 +129,26 @@ void fixNeumannBodies(Matrix& A, Vector& b, const std::vector<uint8_t>& dirichle
 }
 
 math::pcg::State solvePoisson(const Matrix& A, const Vector& b, Vector& q,
-                              const SolverSpec& solver, const Int32Tree& index)
+                              const SolverSpec& solver, const Int32Tree& index,
+                              double* setupSeconds, MultigridStorage* storage)
 {
+    const auto t0 = std::chrono::steady_clock::now();
     math::pcg::State term = math::pcg::terminationDefaults<double>();
     term.iterations = solver.pressureMaxIterations;
     term.relativeError = solver.pressureTolerance;
     term.absoluteError = 1e-12;
     std::unique_ptr<math::pcg::Preconditioner<double>> precond;
     if (solver.preconditioner == SolverSpec::Preconditioner::Multigrid) {
-        precond = std::make_unique<MultigridPreconditioner>(A, index);
+        precond = std::make_unique<MultigridPreconditioner>(A, index, storage);
         if (!precond->isValid()) precond.reset();
     } else if (solver.preconditioner == SolverSpec::Preconditioner::IncompleteCholesky) {
         precond = std::make_unique<math::pcg::IncompleteCholeskyPreconditioner<Matrix>>(A);
         if (!precond->isValid()) precond.reset();
     }
     if (!precond) precond = std::make_unique<math::pcg::JacobiPreconditioner<Matrix>>(A);
+    if (setupSeconds)
+        *setupSeconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     util::NullInterrupter interrupter;
     math::pcg::State st = math::pcg::solve(A, b, q, *precond, interrupter, term);
     // pcg::solve gives up as soon as the residual doubles from its minimum, which happens on

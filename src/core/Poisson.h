@@ -20,6 +20,8 @@
 
 namespace spindrift {
 
+class MultigridStorage;
+
 using PoissonMatrix = openvdb::tools::poisson::LaplacianMatrix;
 using PoissonVector = openvdb::math::pcg::Vector<double>;
 
@@ -91,9 +93,13 @@ openvdb::FloatTree::Ptr pressureInPascal(const PoissonVector& q, const openvdb::
 
 /// PCG to the scene's tolerance with its preconditioner (multigrid, IC(0) or Jacobi); continues
 /// past pcg::solve's early stop on a growing residual. @a q holds the initial guess; @a index
-/// gives each row's cell (multigrid coarsens by cells).
+/// gives each row's cell (multigrid coarsens by cells). @a setupSeconds, if given, receives the
+/// time spent building the preconditioner (the multigrid hierarchy, the IC(0) factors);
+/// @a storage, if given, is the multigrid's memory kept between a caller's solves.
 openvdb::math::pcg::State solvePoisson(const PoissonMatrix& A, const PoissonVector& b,
                                        PoissonVector& q, const SolverSpec& solver,
-                                       const openvdb::Int32Tree& index);
+                                       const openvdb::Int32Tree& index,
+                                       double* setupSeconds = nullptr,
+                                       MultigridStorage* storage = nullptr);
 
 } // namespace spindrift

@@ -65,7 +65,7 @@ void keepGridVelocityAtLiquidFaces(SimState& s, const Scene& scene)
 }
 
 void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt,
-                  SubstepDiagnostics& diag)
+                  SubstepDiagnostics& diag, MultigridStorage* storage)
 {
     keepGridVelocityAtLiquidFaces(s, scene);
     s.sph.velocity = s.sph.rasterised->deepCopy();
@@ -130,7 +130,8 @@ void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt
     fixNeumannBodies(A, b, dirichlet);
     PoissonVector q(Index32(n), 0.0);
     const auto t0 = std::chrono::steady_clock::now();
-    const math::pcg::State res = solvePoisson(A, b, q, scene.solver, *index);
+    const math::pcg::State res = solvePoisson(A, b, q, scene.solver, *index,
+                                               &diag.pressureSetupSeconds, storage);
     diag.pressureSolveSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     diag.pressureUnknowns = n;

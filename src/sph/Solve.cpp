@@ -30,7 +30,7 @@ namespace spindrift::sph {
 using namespace openvdb;
 
 void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
-           SubstepDiagnostics& diag)
+           SubstepDiagnostics& diag, MultigridStorage* storage)
 {
     s.sph.velocity = s.sph.rasterised->deepCopy();
     s.sph.velocity->setName("sph_velocity");
@@ -68,7 +68,7 @@ void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
                          tree::ValueAccessor<const Int32Tree>(*index)};
         });
         fixNeumannBodies(A, b, dirichlet);
-        const math::pcg::State res = solvePoisson(A, b, q, scene.solver, *index);
+        const math::pcg::State res = solvePoisson(A, b, q, scene.solver, *index, nullptr, storage);
         s.sph.iterations = res.iterations;
         if (!q.isFinite())
             throw SimulationError("the SPH pressure solve produced NaN (" + std::to_string(n) +

@@ -12,6 +12,10 @@
 #include <functional>
 #include <memory>
 
+namespace spindrift {
+class MultigridStorage;
+}
+
 namespace spindrift::sph {
 
 /// The target density factor Phi_T(x, t) (spray.target_density).
@@ -68,8 +72,9 @@ void computeWeights(SimState& s, const Settings& st, Workspace& ws);
 /// Particle velocities onto faces: u bar = sum F k v / Phi (s.sph.rasterised, in place).
 void rasterise(SimState& s, const Settings& st, Workspace& ws);
 /// Unknown cells, divergence targets, the Poisson solve; writes s.sph.velocity.
+/// @a storage: the multigrid's arrays kept between the caller's solves.
 void solve(SimState& s, const Scene& scene, const Settings& st, double dt,
-           SubstepDiagnostics& diag);
+           SubstepDiagnostics& diag, MultigridStorage* storage = nullptr);
 /// FLIP update with slip, the PIC blend, then the trapezoidal position correction.
 void gather(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, double dt);
 
@@ -78,7 +83,7 @@ void fillLiquid(SimState& s, const Scene& scene);
 /// Two-way: one Poisson solve over liquid and SPH cells (Coupled.cpp); updates the grid's liquid
 /// faces (s.velocity, s.pressure) and the SPH faces (s.sph.velocity).
 void solveCoupled(SimState& s, const Scene& scene, const Settings& st, double dt,
-                  SubstepDiagnostics& diag);
+                  SubstepDiagnostics& diag, MultigridStorage* storage = nullptr);
 
 /// What converting dense spray to level set did.
 struct Conversion {

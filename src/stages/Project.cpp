@@ -19,6 +19,7 @@
 /// yields an exact solution of the singular system.
 #include "core/Boundary.h"
 #include "core/Fields.h"
+#include "core/Multigrid.h"
 #include "core/Poisson.h"
 #include "stages/Stage.h"
 #include "levelset/VolumeControl.h"
@@ -66,7 +67,8 @@ public:
 
         Vector q{Index32(n), 0.0};
         const auto t0 = std::chrono::steady_clock::now();
-        const math::pcg::State st = solvePoisson(A, b, q, mScene.solver, *index);
+        const math::pcg::State st = solvePoisson(A, b, q, mScene.solver, *index,
+                                                 &ctx.diag.pressureSetupSeconds, &mMultigrid);
         ctx.diag.pressureSolveSeconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         ctx.diag.pressureUnknowns = n;
@@ -140,6 +142,7 @@ private:
     }
 
     const Scene& mScene;
+    MultigridStorage mMultigrid; ///< the hierarchy's arrays, reused from substep to substep
 };
 
 } // namespace

@@ -6,6 +6,7 @@
 /// `sphGather` (FLIP with slip, PIC blend); in two-way mode `sphWeights` counts the liquid as
 /// full, `coupledProject` replaces the liquid's `project` and `sphSolve`, and `convertSpray`
 /// turns dense spray into liquid. They share one workspace of particle-aligned scratch.
+#include "core/Multigrid.h"
 #include "sph/Sph.h"
 #include "stages/Stage.h"
 
@@ -16,6 +17,7 @@ namespace {
 struct Shared {
     sph::Settings settings;
     sph::Workspace ws;
+    MultigridStorage multigrid; ///< the SPH or coupled solve's hierarchy arrays, reused
 };
 
 class SphStage : public Stage {
@@ -62,7 +64,7 @@ public:
     const char* name() const override { return "sphSolve"; }
     void run(SimState& s, StepContext& ctx) override
     {
-        sph::solve(s, ctx.scene, mShared->settings, ctx.dt, ctx.diag);
+        sph::solve(s, ctx.scene, mShared->settings, ctx.dt, ctx.diag, &mShared->multigrid);
     }
 };
 
@@ -85,7 +87,8 @@ public:
     const char* name() const override { return "coupledProject"; }
     void run(SimState& s, StepContext& ctx) override
     {
-        sph::solveCoupled(s, ctx.scene, mShared->settings, ctx.dt, ctx.diag);
+        sph::solveCoupled(s, ctx.scene, mShared->settings, ctx.dt, ctx.diag,
+                          &mShared->multigrid);
     }
 };
 
