@@ -119,12 +119,30 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
         std::vector<size_t> next(start.begin(), start.end() - 1);
         for (size_t i = 0; i < n; ++i) order[next[slot[i]]++] = i;
     }
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, heads.size(), 64), [&](const auto& r) {
+    // A leaf's particles arrive as a few runs already in id order (those that stayed, and
+    // those from each neighbour it gained): merge the runs, rather than sort them afresh.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, heads.size(), 16), [&](const auto& r) {
         auto byId = [&](size_t a, size_t b) { return id[a] < id[b]; };
+        std::vector<size_t> runs;
         for (size_t b = r.begin(); b != r.end(); ++b) {
             const auto first = order.begin() + std::ptrdiff_t(start[b]);
             const auto last = order.begin() + std::ptrdiff_t(start[b + 1]);
-            if (!std::is_sorted(first, last, byId)) std::sort(first, last, byId);
+            runs.assign(1, 0);
+            for (auto it = first + 1; it < last; ++it)
+                if (byId(*it, *(it - 1))) runs.push_back(size_t(it - first));
+            runs.push_back(size_t(last - first));
+            while (runs.size() > 2) {
+                size_t kept = 0;
+                for (size_t k = 0; k + 2 < runs.size(); k += 2) {
+                    std::inplace_merge(first + std::ptrdiff_t(runs[k]),
+                                       first + std::ptrdiff_t(runs[k + 1]),
+                                       first + std::ptrdiff_t(runs[k + 2]), byId);
+                    runs[kept++] = runs[k];
+                }
+                if (runs.size() % 2 == 0) runs[kept++] = runs[runs.size() - 2];
+                runs[kept++] = runs.back();
+                runs.resize(kept);
+            }
         }
     });
     bool identity = true;
