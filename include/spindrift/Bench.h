@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdio>
+#include <string>
 
 namespace spindrift {
 
@@ -16,6 +17,10 @@ struct BenchOptions {
     bool quick = false; ///< 64-cell cases only, fewer frames (a few minutes)
     /// One JSON object on @a out at the end instead of markdown tables; progress on stderr.
     bool json = false;
+    /// Also the paper's scale: scenes/ocean_lighthouse.json at its Fig. 6 grid's cell count
+    /// (560 x 120 x 320), two-way spray, a few frames, each in its own process (an hour).
+    bool full = false;
+    std::string scenesDir; ///< where the shipped scenes are (for --full)
 };
 
 /// Run the benchmark cases and print their tables to @a out. Returns 0.

@@ -118,6 +118,10 @@ int main(int argc, char** argv)
                                                   "tables");
     bench->add_flag("--quick", quick, "Only the 64-cell cases");
     bench->add_flag("--json", benchJson, "Print the tables as one JSON object on stdout");
+    bool benchFull = false;
+    bench->add_flag("--full", benchFull,
+                    "Also the paper-scale ocean: ocean_lighthouse at the paper's 560 x 120 x 320 "
+                    "cells, two-way spray, 2 frames (about an hour)");
     bench->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
 
@@ -238,6 +242,8 @@ int main(int argc, char** argv)
         BenchOptions options;
         options.quick = quick;
         options.json = benchJson;
+        options.full = benchFull;
+        if (benchFull) options.scenesDir = fs::path(defaultScenePath(argv[0])).parent_path().string();
         return runBenchmarks(options);
     }
 

@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -200,16 +201,15 @@ struct ChildRun {
 /// `spindrift run` on @a scene in a child process of this executable, so the peak memory in its
 /// report is its own (this process's peak already holds the larger cases above). Frames
 /// written and all.
-ChildRun runInChild(const std::string& scene)
+/// `spindrift run @a scenePath --out <temp> @a extra...` in a child process.
+ChildRun runSceneInChild(const std::string& scenePath, const std::vector<std::string>& extra,
+                         const std::filesystem::path& dir)
 {
     namespace fs = std::filesystem;
     ChildRun r;
-    std::string tmpl = (fs::temp_directory_path() / "spindrift_bench_XXXXXX").string();
-    if (!mkdtemp(tmpl.data())) return r;
-    const fs::path dir(tmpl);
-    std::ofstream(dir / "scene.json") << scene;
-    std::vector<std::string> args{"/proc/self/exe", "run", (dir / "scene.json").string(), "--out",
+    std::vector<std::string> args{"/proc/self/exe", "run", scenePath, "--out",
                                   (dir / "out").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -238,9 +238,31 @@ ChildRun runInChild(const std::string& scene)
             r.ok = true;
         }
     }
-    std::error_code ec;
-    fs::remove_all(dir, ec);
     return r;
+}
+
+/// A temporary folder for one child run, removed with it.
+struct TempDir {
+    std::filesystem::path path;
+    TempDir()
+    {
+        std::string tmpl =
+            (std::filesystem::temp_directory_path() / "spindrift_bench_XXXXXX").string();
+        if (mkdtemp(tmpl.data())) path = tmpl;
+    }
+    ~TempDir()
+    {
+        std::error_code ec;
+        if (!path.empty()) std::filesystem::remove_all(path, ec);
+    }
+};
+
+ChildRun runInChild(const std::string& scene)
+{
+    TempDir dir;
+    if (dir.path.empty()) return {};
+    std::ofstream(dir.path / "scene.json") << scene;
+    return runSceneInChild((dir.path / "scene.json").string(), {}, dir.path);
 }
 
 } // namespace
@@ -819,6 +841,55 @@ void benchDeepWater(Report& report, const BenchOptions& options)
         }
 }
 
+/// The paper's Fig. 6 ocean ran on a 560 x 120 x 320 grid at 30 s to 3 min a frame on four
+/// Opteron machines: ocean_lighthouse (two-way spray, mist) refined to the same cell count in
+/// its box, a few frames in a child process.
+void benchPaperScale(Report& report, const BenchOptions& options)
+{
+    const int frames = 2;
+    const double paperCells = 560.0 * 120.0 * 320.0;
+    const std::string path = options.scenesDir + "/ocean_lighthouse.json";
+    Table& t = report.table("Paper scale: scenes/ocean_lighthouse.json at the Fig. 6 grid's " +
+                                std::string("cell count (560 x 120 x 320 = 21.5 M), two-way ") +
+                                "spray, first " + std::to_string(frames) + " frames",
+                            {"grid", "cells in the box", "s/frame", "substeps/frame",
+                             "active voxels", "peak MB", "target s/frame"});
+    Scene scene;
+    try {
+        scene = loadScene(path);
+    } catch (const std::exception& e) {
+        t.add({"not run", e.what(), "", "", "", "", "180"});
+        return;
+    }
+    const std::array<double, 3> size{scene.domain.max[0] - scene.domain.min[0],
+                                     scene.domain.max[1] - scene.domain.min[1],
+                                     scene.domain.max[2] - scene.domain.min[2]};
+    const double cells0 = size[0] * size[1] * size[2] / std::pow(scene.domain.voxelSize, 3);
+    const double scale = std::cbrt(paperCells / cells0);
+    const double dx = scene.domain.voxelSize / scale;
+    char grid[80];
+    std::snprintf(grid, sizeof(grid), "%.0f x %.0f x %.0f", size[0] / dx, size[1] / dx,
+                  size[2] / dx);
+    report.progress("paper scale: ocean_lighthouse at " + std::string(grid) + " (child process)");
+    TempDir dir;
+    char scaleText[32];
+    std::snprintf(scaleText, sizeof(scaleText), "%.6f", scale);
+    const ChildRun r =
+        dir.path.empty()
+            ? ChildRun{}
+            : runSceneInChild(path, {"--resolution-scale", scaleText, "--frames",
+                                     std::to_string(frames), "--max-cells", "1e9"},
+                              dir.path);
+    if (!r.ok) {
+        t.add({grid, num(size[0] * size[1] * size[2] / (dx * dx * dx), "%.3g"), "failed", "", "",
+               "", "180"});
+        return;
+    }
+    t.add({grid, num(size[0] * size[1] * size[2] / (dx * dx * dx), "%.3g"),
+           num(r.secondsPerFrame, "%.1f"), num(double(r.substeps) / frames, "%.1f"),
+           integer(r.voxels), num(r.peakMB, "%.0f"), "180"});
+}
+
 /// Diffuse SPH last: its blocks are the run's largest allocations, and a child process spawned
 /// after them would report the parent's peak memory as its own.
 void benchSph(Report& report, const BenchOptions& options)
@@ -866,6 +937,7 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
     benchSplash(report, options);
     benchDeepWater(report, options);
     benchSph(report, options);
+    if (options.full) benchPaperScale(report, options);
     report.finish();
     return 0;
 }
