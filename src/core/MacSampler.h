@@ -5,6 +5,8 @@
 
 #include <openvdb/openvdb.h>
 
+#include "core/LeafStencil.h"
+
 #include <algorithm>
 #include <type_traits>
 #include <vector>
@@ -45,27 +47,13 @@ float sampleComponent(AccT& acc, int a, openvdb::Vec3d p, float* lo = nullptr,
     p[a] += 0.5;
     const openvdb::Coord c(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
     const openvdb::Vec3d f = p - c.asVec3d();
+    // The 2x2x2 block read leaf-locally (core/LeafStencil.h), then its component a.
+    openvdb::Vec3f w[2][2][2];
+    fetchBlock<2>(acc, c, w);
     float v[2][2][2];
-    // Leaf-local fast path: when the 2x2x2 stencil lies in one leaf (7 times in 8 per axis),
-    // read its buffer by offset instead of eight accessor walks (the sampler was a quarter of
-    // a dam break's time).
-    using LeafT = typename std::remove_const_t<typename AccT::TreeType>::LeafNodeType;
-    constexpr int kMask = int(LeafT::DIM) - 1;
-    const auto* leaf = ((c[0] & kMask) < kMask && (c[1] & kMask) < kMask && (c[2] & kMask) < kMask)
-                           ? acc.probeConstLeaf(c)
-                           : nullptr;
-    if (leaf) {
-        const auto* data = leaf->buffer().data();
-        const openvdb::Index base = LeafT::coordToOffset(c);
-        constexpr openvdb::Index dx = 1u << (2 * LeafT::LOG2DIM), dy = 1u << LeafT::LOG2DIM;
-        for (int i = 0; i < 2; ++i)
-            for (int j = 0; j < 2; ++j)
-                for (int k = 0; k < 2; ++k) v[i][j][k] = data[base + i * dx + j * dy + k][a];
-    } else {
-        for (int i = 0; i < 2; ++i)
-            for (int j = 0; j < 2; ++j)
-                for (int k = 0; k < 2; ++k) v[i][j][k] = acc.getValue(c.offsetBy(i, j, k))[a];
-    }
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 2; ++k) v[i][j][k] = w[i][j][k][a];
     stencilExtrema(v, lo, hi);
     return interpolateStencil(v, f);
 }
