@@ -170,4 +170,41 @@ TEST(Sweep, SettingsTheCaseCannotTakeAreRefusedNamingTheKey)
     EXPECT_EQ(parseResolutionList("64, 32,128"), (std::vector<int>{32, 64, 128}));
     EXPECT_THROW(parseResolutionList("32,x"), InputError);
     EXPECT_THROW(parseResolutionList("0"), InputError);
+    EXPECT_EQ(parseSetOption("physics.gravity=[0,-9.81,0]"),
+              (std::pair<std::string, std::string>{"physics.gravity", "[0,-9.81,0]"}));
+    EXPECT_THROW(parseSetOption("time.fps=24,30"), InputError); // a ladder is --param's
+    EXPECT_THROW(parseSetOption("=30"), InputError);
+}
+
+TEST(Sweep, HeldSettingsReachEveryRungAndAreRecorded)
+{
+    // Still water at 8 cells across takes one substep a frame (the step rule allows
+    // 2 dx / sqrt(g dx) = 0.14 s > 1/24 s), 48 frames by default: --set time.frames=3 must
+    // bring every rung below 48 substeps, whatever the swept value.
+    const TempDir dir("sweep_set");
+    SweepOptions o;
+    o.caseName = "hydrostatic";
+    o.resolutions = {8};
+    o.paramKey = "time.cfl";
+    o.paramValues = {"1", "2"};
+    o.fixed = {{"time.frames", "3"}};
+    o.outDir = (dir.path / "out").string();
+    const SweepResult r = runSweep(o);
+    ASSERT_EQ(r.rows.size(), 2u);
+    for (const SweepRow& row : r.rows) {
+        ASSERT_TRUE(row.ok) << row.failure;
+        EXPECT_GE(row.substeps, 3);
+        EXPECT_LT(row.substeps, 48);
+    }
+    const nlohmann::json j = nlohmann::json::parse(r.json);
+    EXPECT_EQ(j.at("fixed"), nlohmann::json({{"time.frames", 3}}));
+
+    // A held key that the scene does not have, or that is also the swept one, is refused
+    // before anything runs, naming --set.
+    o.fixed = {{"time.framez", "3"}};
+    std::string why = refusal(o);
+    EXPECT_NE(why.find("--set time.framez"), std::string::npos) << why;
+    o.fixed = {{"time.cfl", "3"}};
+    why = refusal(o);
+    EXPECT_NE(why.find("--set time.cfl"), std::string::npos) << why;
 }

@@ -38,6 +38,9 @@ struct SweepOptions {
     std::vector<int> resolutions;         ///< empty: the case's default ladder
     std::string paramKey;                 ///< a scene key by its JSON path; "" = no setting ladder
     std::vector<std::string> paramValues; ///< each parsed as JSON (number, bool), else a string
+    /// `--set key=value`: scene keys (or the verify cases' settings) held fixed on every rung,
+    /// applied before the swept one (e.g. time.fps=30 under a time.cfl ladder).
+    std::vector<std::pair<std::string, std::string>> fixed;
     std::string outDir;                   ///< default out/sweep/<case>
     /// Folder with tests/data's reference files (dam_break); $SPINDRIFT_DATA is looked in first,
     /// then this, then ../tests/data beside the executable's folder.
@@ -75,6 +78,7 @@ struct SweepFit {
 struct SweepResult {
     std::string caseName, paramKey;
     std::vector<std::string> paramValues;   ///< {""} without --param
+    std::vector<std::pair<std::string, std::string>> fixed; ///< --set, on every rung
     std::vector<int> resolutions;
     std::string resolutionMeaning;          ///< what N counts, e.g. "cells across the domain"
     std::string description;                ///< the set-up and its reference, one sentence
@@ -102,5 +106,8 @@ std::vector<int> parseResolutionList(const std::string& text);
 /// "key=v1,v2,..." -> key and values; commas inside [...], {...} or "..." do not split, so
 /// `physics.gravity=[0,-9.81,0],[0,-4.9,0]` gives two values. InputError naming --param.
 void parseParamOption(const std::string& text, std::string& key, std::vector<std::string>& values);
+/// "key=value" -> {key, value} (one value: commas inside brackets or quotes are its own);
+/// InputError naming --set.
+std::pair<std::string, std::string> parseSetOption(const std::string& text);
 
 } // namespace spindrift

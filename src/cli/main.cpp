@@ -150,6 +150,7 @@ int main(int argc, char** argv)
     // sweep: its own --threads (applied in each rung's child), so the parent never sets up TBB.
     SweepOptions sweepOptions;
     std::string sweepResolutions, sweepParam;
+    std::vector<std::string> sweepSet;
     bool sweepJson = false;
     CLI::App* sweep = app.add_subcommand(
         "sweep", "Run a validation case over a ladder of resolutions (and of one setting): "
@@ -162,6 +163,8 @@ int main(int argc, char** argv)
                       "N,N,...: the resolution ladder (default: the case's, see README)");
     sweep->add_option("--param", sweepParam,
                       "key=v1,v2,...: a scene key by its JSON path and the values to sweep");
+    sweep->add_option("--set", sweepSet,
+                      "key=value: a scene key held fixed on every rung (repeatable)");
     sweep->add_option("--out", sweepOptions.outDir,
                       "Folder for sweep.csv, sweep.json, sweep.png (default out/sweep/<case>)");
     sweep->add_flag("--json", sweepJson, "Print sweep.json on stdout instead of the table");
@@ -298,6 +301,7 @@ int main(int argc, char** argv)
                 sweepOptions.resolutions = parseResolutionList(sweepResolutions);
             if (!sweepParam.empty())
                 parseParamOption(sweepParam, sweepOptions.paramKey, sweepOptions.paramValues);
+            for (const std::string& text : sweepSet) sweepOptions.fixed.push_back(parseSetOption(text));
             sweepOptions.dataDir =
                 (fs::path(SPINDRIFT_SCENES_DIR).parent_path() / "tests" / "data").string();
             const bool tty = isatty(STDERR_FILENO) == 1;

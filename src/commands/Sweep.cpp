@@ -414,6 +414,9 @@ std::string sweepJson(const SweepResult& r, const std::vector<sweepcases::Rung>&
             values.push_back(toOrdered(sweepcases::paramValue(v)));
         doc["param"] = {{"key", r.paramKey}, {"values", values}};
     }
+    OrderedJson fixed = OrderedJson::object();
+    for (const auto& [key, value] : r.fixed) fixed[key] = toOrdered(sweepcases::paramValue(value));
+    doc["fixed"] = fixed;
     doc["threads"] = threads;
     doc["errors"] = r.errorNames;
     doc["error_labels"] = r.errorLabels;
@@ -493,12 +496,18 @@ std::vector<int> parseResolutionList(const std::string& text)
     return list;
 }
 
-void parseParamOption(const std::string& text, std::string& key, std::vector<std::string>& values)
+namespace {
+
+/// "key=v1,v2,..." for the option @a flag (--param, --set), naming it in every error.
+void splitKeyValues(const std::string& flag, const std::string& text, std::string& key,
+                    std::vector<std::string>& values)
 {
     const size_t eq = text.find('=');
     if (eq == std::string::npos || trim(text.substr(0, eq)).empty())
-        throw InputError("--param: expected key=v1,v2,... (e.g. time.cfl=0.5,1,2), got \"" + text +
-                         "\"");
+        throw InputError(flag + ": expected key=" +
+                         (flag == "--param" ? "v1,v2,... (e.g. time.cfl=0.5,1,2)"
+                                            : "value (e.g. time.fps=30)") +
+                         ", got \"" + text + "\"");
     key = trim(text.substr(0, eq));
     values.clear();
     // Split at the commas outside brackets and quotes, so array and string values survive.
@@ -523,7 +532,7 @@ void parseParamOption(const std::string& text, std::string& key, std::vector<std
             --depth;
         } else if (c == ',' && depth <= 0) {
             if (trim(item).empty())
-                throw InputError("--param " + key + ": empty value in \"" + text + "\"");
+                throw InputError(flag + " " + key + ": empty value in \"" + text + "\"");
             values.push_back(trim(item));
             item.clear();
             continue;
@@ -531,7 +540,25 @@ void parseParamOption(const std::string& text, std::string& key, std::vector<std
         item += c;
     }
     if (quoted || depth != 0)
-        throw InputError("--param " + key + ": unbalanced quotes or brackets in \"" + text + "\"");
+        throw InputError(flag + " " + key + ": unbalanced quotes or brackets in \"" + text + "\"");
+}
+
+} // namespace
+
+void parseParamOption(const std::string& text, std::string& key, std::vector<std::string>& values)
+{
+    splitKeyValues("--param", text, key, values);
+}
+
+std::pair<std::string, std::string> parseSetOption(const std::string& text)
+{
+    std::string key;
+    std::vector<std::string> values;
+    splitKeyValues("--set", text, key, values);
+    if (values.size() != 1)
+        throw InputError("--set " + key + ": takes one value (a ladder of values is --param), got \"" +
+                         text + "\"");
+    return {key, values[0]};
 }
 
 SweepResult runSweep(const SweepOptions& o)
@@ -547,6 +574,10 @@ SweepResult runSweep(const SweepOptions& o)
     SweepResult r;
     r.caseName = info.name;
     r.paramKey = o.paramKey;
+    r.fixed = o.fixed;
+    for (const auto& [key, value] : o.fixed)
+        if (key == o.paramKey)
+            throw InputError("--set " + key + ": is also the swept --param");
     r.paramValues = o.paramKey.empty() ? std::vector<std::string>{""} : o.paramValues;
     r.resolutions = info.defaultResolutions;
     if (!o.resolutions.empty()) {
@@ -566,7 +597,7 @@ SweepResult runSweep(const SweepOptions& o)
     std::vector<sweepcases::Rung> rungs;
     for (const std::string& value : r.paramValues)
         for (int n : r.resolutions) {
-            sweepcases::Rung rung{info.name, n, o.paramKey, value, dataFile, ""};
+            sweepcases::Rung rung{info.name, n, o.paramKey, value, dataFile, "", o.fixed};
             sweepcases::checkRung(rung);
             rungs.push_back(rung);
         }
@@ -628,8 +659,10 @@ SweepResult runSweep(const SweepOptions& o)
 
 void printSweepTable(const SweepResult& r, std::FILE* out)
 {
-    std::fprintf(out, "sweep %s: %s; N = %s\n", r.caseName.c_str(), r.description.c_str(),
-                 r.resolutionMeaning.c_str());
+    std::string fixed;
+    for (const auto& [key, value] : r.fixed) fixed += (fixed.empty() ? "; held: " : ", ") + key + "=" + value;
+    std::fprintf(out, "sweep %s: %s; N = %s%s\n", r.caseName.c_str(), r.description.c_str(),
+                 r.resolutionMeaning.c_str(), fixed.c_str());
     const bool param = !r.paramKey.empty();
     const std::string valueHeader = param ? shortKey(r.paramKey) : "";
     int valueWidth = int(valueHeader.size());

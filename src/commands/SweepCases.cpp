@@ -195,8 +195,11 @@ Scene parseRungScene(const Rung& r)
     try {
         return parseScene(text, "/");
     } catch (const InputError& e) {
-        if (r.key.empty()) throw;
-        throw InputError("--param " + r.key + "=" + r.value + ": " + e.what());
+        if (r.key.empty() && r.fixed.empty()) throw;
+        std::string given = r.key.empty() ? "" : "--param " + r.key + "=" + r.value;
+        for (const auto& [key, value] : r.fixed)
+            given += (given.empty() ? "--set " : ", --set ") + key + "=" + value;
+        throw InputError(given + ": " + e.what());
     }
 }
 
@@ -288,6 +291,7 @@ Measures runVerifyCase(const Rung& r)
     o.outDir = r.scratchDir.empty()
                    ? (fs::temp_directory_path() / ("spindrift_sweep_" + r.caseName)).string()
                    : r.scratchDir;
+    for (const auto& [key, value] : r.fixed) applyVerifySetting(r.caseName, key, value, &o);
     applyVerifySetting(r.caseName, r.key, r.value, &o);
     const VerifyResult v = runVerify(o);
     Measures m;
@@ -512,6 +516,7 @@ Json rungScene(const Rung& r)
                  : c.name == "standing_wave" ? standingWaveScene(r.resolution)
                  : c.name == "dam_break"     ? damBreakScene(r.resolution)
                                              : sphScene(r.resolution);
+    for (const auto& [key, value] : r.fixed) setPath(scene, key, paramValue(value));
     if (!r.key.empty()) setPath(scene, r.key, paramValue(r.value));
     return scene;
 }
@@ -525,6 +530,7 @@ void checkRung(const Rung& r)
                          std::to_string(hi) + "] (" + c.resolutionMeaning + "), got " +
                          std::to_string(r.resolution));
     if (!c.sceneBased) {
+        for (const auto& [key, value] : r.fixed) applyVerifySetting(c.name, key, value, nullptr);
         applyVerifySetting(c.name, r.key, r.value, nullptr);
         return;
     }

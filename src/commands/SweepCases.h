@@ -36,6 +36,7 @@ struct Rung {
     std::string key, value;
     std::string dataFile;   ///< the case's reference file (dam_break), resolved by findDataFile
     std::string scratchDir; ///< a folder the rung may write into (verify's VDBs)
+    std::vector<std::pair<std::string, std::string>> fixed; ///< --set: applied before key
 };
 
 /// What a rung measured.
