@@ -57,6 +57,13 @@ Simulation::Simulation(const Scene& scene, SimState state)
     : mScene(scene), mState(std::move(state))
 {
     mState.reservoirTop = reservoirTopRow(mScene);  // from the scene (a checkpoint holds none)
+    // Checkpoints written before the SPH particles had their own set hold them among the
+    // markers: move them to `spray`, where every SPH stage looks.
+    if (sph::removedBecomeSph(mScene.spray) &&
+        sph::transferKind(mState.particles, mState.spray, ParticleKind::Spray)) {
+        mState.particles.sortByLeaf(*mState.xform);
+        mState.spray.sortByLeaf(*mState.xform);
+    }
     buildStages();
 }
 
@@ -143,14 +150,14 @@ std::vector<std::string> Simulation::stageNames() const
 /// Largest |v| component of the SPH particles, -1 without any; NaN if any is not finite.
 double Simulation::maxSprayVelocity() const
 {
-    // Off and one-way: `particles` holds ballistic removed markers, which set no step length.
-    if (!mScene.spray.enabled() || mScene.spray.oneWay()) return -1.0;
-    const ParticleSet& p = mState.particles;
+    // Off and one-way: `particles` holds ballistic removed markers, which set no step length
+    // (one-way's spray steps in its own pass); sph_only and two_way: the SPH set, `spray`.
+    if (!sph::removedBecomeSph(mScene.spray)) return -1.0;
+    const ParticleSet& p = mState.spray;
     return tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, p.size()), -1.0,
         [&](const tbb::blocked_range<size_t>& r, double m) {
             for (size_t i = r.begin(); i != r.end(); ++i) {
-                if (p.kind[i] != ParticleKind::Spray) continue;
                 for (int a = 0; a < 3; ++a) {
                     const double v = std::abs(double(p.velocity[i][a]));
                     if (!(v <= m)) m = std::isfinite(v) ? v : std::numeric_limits<double>::quiet_NaN();
@@ -298,7 +305,8 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     stats.liquidVoxels = mState.surface->activeVoxelCount();
     stats.markerParticles = mState.particles.count(ParticleKind::Negative) +
                             mState.particles.count(ParticleKind::Positive);
-    stats.sprayParticles = mOneWay ? mState.spray.size() : mState.particles.count(ParticleKind::Spray);
+    stats.sprayParticles = mScene.spray.enabled() ? mState.spray.size()
+                                                  : mState.particles.count(ParticleKind::Spray);
     stats.foamParticles = mState.foam.size();
     stats.mistParticles = mState.mist.size();
     stats.bubbleParticles = mState.particles.count(ParticleKind::Bubble);

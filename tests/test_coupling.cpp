@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <set>
 
 using namespace spindrift;
 using openvdb::Vec3f;
@@ -67,12 +68,11 @@ double momentumX(const SimState& s, double nt)
         liquid += cell * std::clamp(0.5 - f / dx, 0.0, 1.0) * (*it)[0];
     }
     double spray = 0;
-    for (size_t i = 0; i < s.particles.size(); ++i)
-        if (s.particles.kind[i] == ParticleKind::Spray) spray += cell / nt * s.particles.velocity[i][0];
+    for (const openvdb::Vec3f& v : s.spray.velocity) spray += cell / nt * v[0];
     return liquid + spray;
 }
 
-size_t sprayCount(const SimState& s) { return s.particles.count(ParticleKind::Spray); }
+size_t sprayCount(const SimState& s) { return s.spray.size(); }
 
 } // namespace
 
@@ -182,8 +182,7 @@ TEST(TwoWayCoupling, SprayAtItsTargetDensityRestsOnThePool)
     Simulation sim(scene);
     auto heights = [](const SimState& s) {
         std::vector<float> y;
-        for (size_t i = 0; i < s.particles.size(); ++i)
-            if (s.particles.kind[i] == ParticleKind::Spray) y.push_back(s.particles.position[i][1]);
+        for (const openvdb::Vec3f& x : s.spray.position) y.push_back(x[1]);
         std::sort(y.begin(), y.end());
         return y;
     };
@@ -192,9 +191,7 @@ TEST(TwoWayCoupling, SprayAtItsTargetDensityRestsOnThePool)
     for (int f = 0; f < 24; ++f) sim.advanceFrame();
     const auto y1 = heights(sim.state());
     double speed = 0;
-    const ParticleSet& p = sim.state().particles;
-    for (size_t i = 0; i < p.size(); ++i)
-        if (p.kind[i] == ParticleKind::Spray) speed = std::max(speed, double(p.velocity[i].length()));
+    for (const openvdb::Vec3f& v : sim.state().spray.velocity) speed = std::max(speed, double(v.length()));
     EXPECT_LT(speed, 1e-2);
     ASSERT_GT(y1.size(), y0.size() / 2);
     EXPECT_NEAR(y1[y1.size() / 2], y0[y0.size() / 2], 0.05);
@@ -238,6 +235,47 @@ TEST(TwoWayCoupling, ConvertingADenseBlobKeepsTheVolume)
     // Most of the blob became liquid, and the total volume held.
     EXPECT_LT(double(sprayCount(sim.state())), 0.5 * spray0);
     EXPECT_NEAR(v1 / v0, 1.0, 0.05) << "v0 " << v0 << " v1 " << v1;
+}
+
+TEST(TwoWayCoupling, SphParticlesLiveApartFromTheMarkersWithIdsUniqueOverBoth)
+{
+    // The dam break throws spray (removed negatives) that falls back and rejoins: every frame the
+    // markers' set holds no SPH particle, the SPH set nothing else, and no id is in both.
+    const Scene scene = parseScene(damBreak(R"({"coupling": "two_way"})", 14), "/");
+    Simulation sim(scene);
+    size_t most = 0;
+    for (int f = 0; f < 14; ++f) {
+        sim.advanceFrame();
+        const SimState& s = sim.state();
+        EXPECT_EQ(s.particles.count(ParticleKind::Spray), 0u) << "frame " << f + 1;
+        EXPECT_EQ(s.spray.count(ParticleKind::Spray), s.spray.size()) << "frame " << f + 1;
+        std::set<int64_t> ids(s.particles.id.begin(), s.particles.id.end());
+        ASSERT_EQ(ids.size(), s.particles.size());
+        for (int64_t id : s.spray.id) ASSERT_TRUE(ids.insert(id).second) << "id " << id << " twice";
+        most = std::max(most, s.spray.size());
+    }
+    EXPECT_GT(most, 0u) << "no spray: nothing was checked";
+}
+
+TEST(TwoWayCoupling, ACheckpointWithSprayAmongTheMarkersResumesWithItsOwnSet)
+{
+    // Checkpoints written before the SPH particles had their own set kept them in `particles`.
+    const Scene scene = parseScene(damBreak(R"({"coupling": "two_way"})", 2), "/");
+    SimState old = makeInitialState(scene);
+    const size_t markers = old.particles.size();
+    ASSERT_GT(markers, 0u);
+    std::set<int64_t> sprayIds;
+    for (const Vec3f& x : {Vec3f(0.5f, 0.6f, 0.2f), Vec3f(0.9f, 0.5f, 0.1f)}) {
+        old.particles.add(x, Vec3f(1, 0, 0), 0.01f, ParticleKind::Spray);
+        sprayIds.insert(old.particles.id.back());
+    }
+    old.particles.sortByLeaf(*old.xform);
+    Simulation sim(scene, std::move(old));
+    const SimState& s = sim.state();
+    EXPECT_EQ(s.particles.size(), markers);
+    EXPECT_EQ(s.particles.count(ParticleKind::Spray), 0u);
+    EXPECT_EQ(std::set<int64_t>(s.spray.id.begin(), s.spray.id.end()), sprayIds);
+    EXPECT_EQ(sim.advanceFrame().sprayParticles, s.spray.size());
 }
 
 TEST(Foam, IdsPersistAndFoamStaysOnTheSurface)

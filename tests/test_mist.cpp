@@ -225,11 +225,10 @@ TEST(Mist, MistMovesWithTheAir)
     // The air at the spray in the jet is dragged along the spray's direction.
     Vec3d mean(0.0);
     size_t n = 0;
-    for (size_t i = 0; i < s.particles.size(); ++i) {
-        if (s.particles.kind[i] != ParticleKind::Spray) continue;
-        const Vec3d x(s.particles.position[i]);
+    for (size_t i = 0; i < s.spray.size(); ++i) {
+        const Vec3d x(s.spray.position[i]);
         if (x.x() < 0.3 || x.x() > 1.0) continue;
-        mean += Vec3d(air(s.particles.position[i]));
+        mean += Vec3d(air(s.spray.position[i]));
         ++n;
     }
     ASSERT_GT(n, 100u);
@@ -324,7 +323,8 @@ TEST(Mist, MistNeverChangesTheLiquidOrTheSpray)
     auto u = misty.velocity->getConstAccessor();
     for (auto it = plain.velocity->cbeginValueOn(); it; ++it)
         ASSERT_EQ(u.getValue(it.getCoord()), *it) << it.getCoord();
-    const ParticleSet &a = plain.particles, &b = misty.particles;
+    const ParticleSet &a = plain.spray, &b = misty.spray;
+    ASSERT_GT(a.size(), 0u) << "no spray: nothing compared";
     ASSERT_EQ(a.size(), b.size());
     EXPECT_EQ(a.position, b.position);
     EXPECT_EQ(a.velocity, b.velocity);

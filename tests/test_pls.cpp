@@ -537,6 +537,43 @@ TEST(ParticleLevelSet, SettlingInOnePassEqualsTheRulesRunOneAfterAnother)
     EXPECT_FALSE(seqLog.removedNegative.empty());
 }
 
+TEST(ParticleLevelSet, SurplusDeletionKeepsTheSameMarkersWhateverTheirStorageOrder)
+{
+    // Two seedings of a sphere's band fill every cell to twice the limit. Radii set from phi make
+    // s phi - r tie at 0 for most markers; which ones a full cell keeps must not depend on where
+    // they sit in the store (two-way spray rejoining is appended at the end).
+    const double dx = 1.0 / 32, r = 0.25;
+    const auto xform = openvdb::math::Transform::createLinearTransform(dx);
+    const Vec3d centre(0.5);
+    auto phi = levelSetFromSdf([&](const Vec3d& p) { return (p - centre).length() - r; },
+                               openvdb::BBoxd(centre - Vec3d(r), centre + Vec3d(r)), *xform, 3.0);
+    PlsSettings settings;
+    settings.particlesPerCell = 8;
+    ParticleSet p, more;
+    seedMarkers(*phi, openvdb::CoordBBox(Coord(0), Coord(31)), p, settings, 3);
+    seedMarkers(*phi, openvdb::CoordBBox(Coord(0), Coord(31)), more, settings, 4);
+    more.nextId = p.nextId;
+    for (int64_t& id : more.id) id += p.nextId;
+    p.append(more);
+    adjustRadii(*phi, p, settings);
+    size_t ties = 0;
+    for (size_t i = 0; i < p.size(); ++i)
+        ties += sideOf(p.kind[i]) * phiAt(*phi, p.position[i]) == p.radius[i];
+    ASSERT_GT(ties, p.size() / 20) << "no ties: the test would prove nothing";
+
+    ParticleSet reversed;
+    for (size_t i = p.size(); i-- > 0;) {
+        reversed.add(p.position[i], p.velocity[i], p.radius[i], p.kind[i]);
+        reversed.id.back() = p.id[i];
+    }
+    const size_t before = p.size();
+    deleteFarAndSurplus(*phi, p, settings, /*surplus=*/true);
+    deleteFarAndSurplus(*phi, reversed, settings, /*surplus=*/true);
+    EXPECT_LT(p.size(), before * 3 / 4) << "the cells were over-full";
+    std::set<int64_t> a(p.id.begin(), p.id.end()), b(reversed.id.begin(), reversed.id.end());
+    EXPECT_EQ(a, b);
+}
+
 TEST(Particles, SortByLeafGivesTheLeafThenIdOrderFromShuffledAndFromNearlySortedInput)
 {
     const double dx = 0.1;

@@ -47,7 +47,7 @@ struct Bounds {
 Bounds sprayBounds(const SimState& s)
 {
     Bounds b;
-    const ParticleSet& p = s.particles;
+    const ParticleSet& p = s.spray;
     for (size_t i = 0; i < p.size(); ++i) {
         if (p.kind[i] != ParticleKind::Spray) continue;
         const openvdb::Vec3d x(p.position[i]);
@@ -72,15 +72,15 @@ TEST(SphKernel, EachParticleDepositsOneOverCellsAndOneOverFacesWithinItsRadius)
     SimState s = makeInitialState(scene);
     const sph::Settings st = sph::Settings::fromScene(scene);
     sph::Workspace ws;
-    for (size_t i = 0; i < s.particles.size(); ++i) {
+    for (size_t i = 0; i < s.spray.size(); ++i) {
         // One particle at a time, so each deposit is checked on its own.
         SimState one = s;
-        std::vector<uint8_t> keep(s.particles.size(), 0);
+        std::vector<uint8_t> keep(s.spray.size(), 0);
         keep[i] = 1;
-        one.particles.compact(keep);
-        one.particles.sortByLeaf(*one.xform);
+        one.spray.compact(keep);
+        one.spray.sortByLeaf(*one.xform);
         sph::computeWeights(one, st, ws);
-        const openvdb::Vec3d x = one.xform->worldToIndex(openvdb::Vec3d(one.particles.position[0]));
+        const openvdb::Vec3d x = one.xform->worldToIndex(openvdb::Vec3d(one.spray.position[0]));
         double cells = 0, faces = 0;
         for (auto it = one.sph.weight->cbeginValueOn(); it; ++it) {
             EXPECT_GE(*it, 0.0f);
@@ -140,7 +140,7 @@ TEST(SphBallistic, SolitaryParticleFollowsTheExactParabola)
     Simulation sim(scene);
     for (int f = 0; f < 12; ++f) sim.advanceFrame();
     const double t = sim.state().time;
-    const openvdb::Vec3d x(sim.state().particles.position.at(0));
+    const openvdb::Vec3d x(sim.state().spray.position.at(0));
     const openvdb::Vec3d exact(0.3137 + 0.3 * t, 0.2 + 3.0 * t - 0.5 * 9.81 * t * t, 0.471 - 0.1 * t);
     EXPECT_NEAR(t, 0.5, 1e-12);
     EXPECT_LT((x - exact).length(), 1e-5) << x << " vs " << exact;
@@ -255,7 +255,7 @@ TEST(SphDeterminism, OneAndTwoThreadsAgreeToRoundOff)
         tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
         Simulation sim(scene);
         for (int f = 0; f < 6; ++f) sim.advanceFrame();
-        return sim.state().particles;
+        return sim.state().spray;
     };
     const ParticleSet a = run(1), b = run(2);
     ASSERT_EQ(a.size(), b.size());
@@ -349,7 +349,7 @@ TEST(SphCoupled, RemovedLiquidMarkersBecomeSphParticlesAndStayInTheTank)
     }
     EXPECT_GT(most, 0u) << "no spray: the test would prove nothing";
     SimState spray;
-    spray.particles = sim.state().spray;
+    spray.spray = sim.state().spray;
     const Bounds b = sprayBounds(spray);
     for (int a = 0; a < 3; ++a) {
         if (b.count == 0) break;
@@ -393,11 +393,11 @@ TEST(SphPicBlend, VarianceGateTakesCrossingStreamsToTheirMeanAndFlipKeepsThem)
         double sum = 0;
         size_t n = 0;
         // The core, where both streams are dense: away from the block's faces.
-        for (size_t i = 0; i < sim.state().particles.size(); ++i) {
-            const openvdb::Vec3f& x = sim.state().particles.position[i];
+        for (size_t i = 0; i < sim.state().spray.size(); ++i) {
+            const openvdb::Vec3f& x = sim.state().spray.position[i];
             if (std::abs(x.x() - 0.45) < 0.07 && std::abs(x.y() - 0.45) < 0.07 &&
                 std::abs(x.z() - 0.45) < 0.07) {
-                sum += std::abs(sim.state().particles.velocity[i].x());
+                sum += std::abs(sim.state().spray.velocity[i].x());
                 ++n;
             }
         }
@@ -433,9 +433,9 @@ TEST(SphSeeding, SphereHoldsItsVolumeTimesParticlesPerCell)
         "center": [0.5123, 0.4871, 0.5], "radius": 0.137, "particles_per_cell": 8 } ])"), "/");
     const SimState s = makeInitialState(scene);
     const double cells = 4.0 / 3.0 * M_PI * std::pow(0.137, 3) / std::pow(0.05, 3);
-    EXPECT_NEAR(double(s.particles.size()), 8 * cells, 0.02 * 8 * cells);
-    for (size_t i = 0; i < s.particles.size(); ++i)
-        ASSERT_LE((openvdb::Vec3d(s.particles.position[i]) - openvdb::Vec3d(0.5123, 0.4871, 0.5)).length(),
+    EXPECT_NEAR(double(s.spray.size()), 8 * cells, 0.02 * 8 * cells);
+    for (size_t i = 0; i < s.spray.size(); ++i)
+        ASSERT_LE((openvdb::Vec3d(s.spray.position[i]) - openvdb::Vec3d(0.5123, 0.4871, 0.5)).length(),
                   0.137 + 1e-6);
 }
 
@@ -467,9 +467,9 @@ TEST(SphBoundaries, ParticlesLandOnAColliderAndLeaveThroughAnOpenTop)
               "velocity": [0, 12, 0] } ] } })",
                                    "/");
     Simulation sim(scene);
-    const size_t start = sim.state().particles.size();
+    const size_t start = sim.state().spray.size();
     for (int f = 0; f < scene.time.frames; ++f) sim.advanceFrame();
-    const ParticleSet& p = sim.state().particles;
+    const ParticleSet& p = sim.state().spray;
     EXPECT_EQ(p.size() + 3, start); // the three shot upward are gone, none of the block
     for (size_t i = 0; i < p.size(); ++i) {
         const openvdb::Vec3f& x = p.position[i];
@@ -500,7 +500,7 @@ TEST(SphCache, FrameCarriesSprayPointsAndTheTargetedDensity)
                 1.0, 0.02);
     auto points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("spray"));
     ASSERT_TRUE(points);
-    EXPECT_EQ(openvdb::points::pointCount(points->tree()), sim.state().particles.size());
+    EXPECT_EQ(openvdb::points::pointCount(points->tree()), sim.state().spray.size());
 }
 
 TEST(SphEstimate, CountsSeededAndEmittedParticlesAndRefusesAHugeSource)

@@ -42,9 +42,9 @@ struct SimState {
     /// Moving colliders: the solid's velocity on the MAC faces of their band (staggered as
     /// `velocity`); null when every collider is static.
     openvdb::Vec3fGrid::Ptr colliderVelocity;
-    ParticleSet particles;                ///< markers, spray and bubbles (empty: no PLS)
-    /// One-way coupling: the SPH spray, apart from `particles` (whose removed markers stay
-    /// ballistic, so the liquid is exactly the uncoupled one); empty in other modes.
+    ParticleSet particles;                ///< markers, bubbles, ballistic spray (empty: no PLS)
+    /// The SPH particles in every SPH mode, apart from `particles` (one-way: its removed markers
+    /// stay there, ballistic, so the liquid is exactly the uncoupled one); empty without SPH.
     ParticleSet spray;
     ParticleSet foam;                     ///< surfaced bubbles (kind Foam, with age)
     ParticleSet mist;                     ///< mist particles (kind Mist, with age); see `mist`

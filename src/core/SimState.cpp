@@ -198,14 +198,7 @@ SimState makeInitialState(const Scene& scene)
         s.particles.sortByLeaf(*s.xform);
         imposeReservoir(s, scene);
     }
-    if (scene.spray.oneWay()) {
-        // One-way spray is its own set, apart from the level set's markers.
-        std::swap(s.particles, s.spray);
-        sph::seedInitial(s, scene);
-        std::swap(s.particles, s.spray);
-    } else if (scene.spray.enabled()) {
-        sph::seedInitial(s, scene);
-    }
+    if (scene.spray.enabled()) sph::seedInitial(s, scene); // into s.spray, apart from the markers
     s.pressure = FloatGrid::create(0.0f);
     s.pressure->setTransform(s.xform->copy());
     s.pressure->setName("pressure");

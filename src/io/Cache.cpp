@@ -159,8 +159,8 @@ void writeFrame(const Scene& scene, const SimState& state, const std::string& di
             FloatGrid::Ptr g = state.pressure->deepCopy();
             g->setName("pressure");
             grids.push_back(g);
-        } else if (channel == "spray" && scene.spray.oneWay()) {
-            // One-way: the SPH spray, not the level set's ballistic removed markers.
+        } else if (channel == "spray" && scene.spray.enabled()) {
+            // With SPH: its particles (one-way: not the level set's ballistic removed markers).
             grids.push_back(toPointsGrid(state.spray, *state.xform, channel,
                                          [](ParticleKind) { return true; }, false, true));
         } else if (channel == "spray" || channel == "bubbles") {

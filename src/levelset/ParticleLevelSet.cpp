@@ -363,7 +363,9 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
         }
     });
     if (surplus) {
-        // Over-full cells lose their deepest markers (largest s phi - r) first.
+        // Over-full cells lose their deepest markers (largest s phi - r) first; ties (s phi = r
+        // is common: radii are set from phi) go by id, so the choice never depends on the
+        // markers' storage order.
         std::unordered_map<Coord, std::vector<size_t>> cells;
         for (size_t i = 0; i < p.size(); ++i)
             if (keep[i] && isMarker(p.kind[i]) && depth[i] >= 0)
@@ -371,7 +373,8 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
         for (auto& [c, list] : cells) {
             if (int(list.size()) <= s.particlesPerCell) continue;
             std::sort(list.begin(), list.end(), [&](size_t a, size_t b) {
-                return depth[a] - p.radius[a] > depth[b] - p.radius[b];
+                const float ka = depth[a] - p.radius[a], kb = depth[b] - p.radius[b];
+                return ka > kb || (ka == kb && p.id[a] < p.id[b]);
             });
             for (size_t k = 0; k < list.size() - size_t(s.particlesPerCell); ++k) keep[list[k]] = 0;
         }

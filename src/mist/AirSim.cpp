@@ -297,6 +297,7 @@ Settings Settings::fromScene(const Scene& scene)
     st.maxParticles = m.maxParticles;
     st.sprayPerCell = scene.spray.targetParticlesPerCell;
     st.oneWay = scene.spray.oneWay();
+    st.sphSpray = scene.spray.enabled();
     st.fps = scene.time.fps;
     const auto& g = scene.physics.gravity;
     st.gravity = Vec3f(float(g[0]), float(g[1]), float(g[2]));
@@ -312,10 +313,10 @@ SprayView sprayView(const SimState& s, const Settings& st, double dt)
 {
     SprayView v;
     v.gravity = st.gravity;
-    if (st.oneWay) {
+    if (st.sphSpray) {
         v.set = &s.spray;
         v.everyKind = true;
-        v.lead = float(std::max(0.0, s.time + dt - double(s.frame) / st.fps));
+        if (st.oneWay) v.lead = float(std::max(0.0, s.time + dt - double(s.frame) / st.fps));
     } else {
         v.set = &s.particles;
     }

@@ -34,7 +34,8 @@ struct Settings {
     float radius = 0;                        ///< mist pscale (m), resolved (never 0 unless asked)
     int64_t maxParticles = 2000000;
     double sprayPerCell = 8;                 ///< n_t: spray particles filling a liquid cell
-    bool oneWay = false;                     ///< spray lives in SimState::spray
+    bool oneWay = false;                     ///< spray is one frame's pass behind (see lead)
+    bool sphSpray = false;                   ///< spray lives in SimState::spray (SPH modes)
     double fps = 24;
     openvdb::Vec3f gravity{0.0f};
     bool wall[6] = {true, true, true, false, true, true}; ///< domain sides that are walls

@@ -30,6 +30,7 @@
 
 #include <atomic>
 
+
 namespace spindrift::sph {
 
 using namespace openvdb;
@@ -122,27 +123,34 @@ Conversion convertDense(SimState& s, const Scene& scene, const Settings& st)
     const CoordBBox domain = s.cellBox();
     reinitialize(*s.surface, &domain);
 
-    // Reclassify: spray now in the liquid is liquid; positive markers in it are bubbles.
+    // Reclassify: spray now in the liquid becomes negative markers (it joins the markers' set);
+    // positive markers in it become bubbles.
     ParticleSet& p = s.particles;
     const PlsSettings pls = PlsSettings::fromScene(scene);
     const float rMin = float(pls.radiusMin * dx), rMax = float(pls.radiusMax * dx);
-    std::atomic<size_t> converted{0};
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
-        auto acc = s.surface->getConstAccessor();
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-            if (p.kind[i] != ParticleKind::Spray && p.kind[i] != ParticleKind::Positive) continue;
-            const float d = tools::BoxSampler::sample(acc, s.xform->worldToIndex(Vec3d(p.position[i])));
-            if (d >= 0) continue;
-            if (p.kind[i] == ParticleKind::Spray) {
-                p.kind[i] = ParticleKind::Negative;
-                p.velocity[i] = Vec3f(0.0f);
-                p.radius[i] = std::clamp(-d, rMin, rMax);
-                ++converted;
-            } else if (pls.removal) {
-                p.kind[i] = ParticleKind::Bubble;
+    auto reclassify = [&](ParticleSet& set) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, set.size(), 1024), [&](const auto& r) {
+            auto acc = s.surface->getConstAccessor();
+            for (size_t i = r.begin(); i != r.end(); ++i) {
+                if (set.kind[i] != ParticleKind::Spray && set.kind[i] != ParticleKind::Positive)
+                    continue;
+                const float d =
+                    tools::BoxSampler::sample(acc, s.xform->worldToIndex(Vec3d(set.position[i])));
+                if (d >= 0) continue;
+                if (set.kind[i] == ParticleKind::Spray) {
+                    set.kind[i] = ParticleKind::Negative;
+                    set.velocity[i] = Vec3f(0.0f);
+                    set.radius[i] = std::clamp(-d, rMin, rMax);
+                } else if (pls.removal) {
+                    set.kind[i] = ParticleKind::Bubble;
+                }
             }
-        }
-    });
+        });
+    };
+    reclassify(s.spray);
+    reclassify(p);
+    const size_t converted = transferKind(s.spray, p, ParticleKind::Negative);
+    if (converted) s.spray.sortByLeaf(*s.xform);
     result.particles = converted;
     if (scene.pls.enabled) {
         BoolTree band(*mask);

@@ -20,7 +20,7 @@ using namespace openvdb;
 
 void gather(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, double dt)
 {
-    ParticleSet& p = s.particles;
+    ParticleSet& p = s.spray;
     const Kernel K(st.radius);
     const float h = float(dt);
     const float nb = float(st.nBallistic), span = float(st.nTarget - st.nBallistic);

@@ -138,9 +138,47 @@ std::function<double(const Vec3d&)> TargetDensity::sampler(double time) const
 // ---------------------------------------------------------------------------------------------
 // Boundaries and motion
 
+int64_t takeId(SimState& s)
+{
+    const int64_t id = std::max(s.particles.nextId, s.spray.nextId);
+    s.particles.nextId = s.spray.nextId = id + 1;
+    return id;
+}
+
+void addSpray(SimState& s, const Vec3f& x, const Vec3f& v, float radius)
+{
+    const int64_t id = takeId(s);
+    s.spray.add(x, v, radius, ParticleKind::Spray);
+    s.spray.id.back() = id;
+    s.spray.nextId = id + 1; // add() counted its own id
+}
+
+size_t transferKind(ParticleSet& from, ParticleSet& to, ParticleKind kind)
+{
+    std::vector<uint8_t> keep(from.size(), 1);
+    size_t moved = 0;
+    for (size_t i = 0; i < from.size(); ++i) {
+        if (from.kind[i] != kind) continue;
+        keep[i] = 0;
+        to.position.push_back(from.position[i]);
+        to.velocity.push_back(from.velocity[i]);
+        to.radius.push_back(from.radius[i]);
+        to.id.push_back(from.id[i]);
+        to.kind.push_back(from.kind[i]);
+        to.age.push_back(from.age.empty() ? 0.0f : from.age[i]);
+        ++moved;
+    }
+    if (moved) {
+        from.compact(keep);
+        to.nextId = std::max(to.nextId, from.nextId);
+        to.buckets.clear(); // stale until the owner re-sorts
+    }
+    return moved;
+}
+
 bool applyBoundaries(SimState& s, const Scene& scene, size_t i)
 {
-    ParticleSet& p = s.particles;
+    ParticleSet& p = s.spray;
     const double dx = s.voxelSize();
     // A per-particle collision distance in [0.1, 1] dx keeps particles from stacking in one
     // plane against a wall (method.md 3.13).
@@ -200,7 +238,7 @@ void emitSources(SimState& s, const Scene& scene, double dt)
         const double owed = s.sourceCarry[j] + src.rate * (t1 - t0);
         const auto count = size_t(std::floor(owed));
         s.sourceCarry[j] = owed - double(count);
-        std::mt19937_64 rng(mix(uint64_t(s.particles.nextId) * 31 + j));
+        std::mt19937_64 rng(mix(uint64_t(std::max(s.particles.nextId, s.spray.nextId)) * 31 + j));
         std::uniform_real_distribution<double> u01(0.0, 1.0);
         const BBoxd box = worldBounds(src, nullptr);
         const Vec3d c = box.getCenter();
@@ -211,7 +249,7 @@ void emitSources(SimState& s, const Scene& scene, double dt)
                           box.min().z() + u01(rng) * box.extents().z());
             if (src.type == SphShapeSpec::Type::Sphere && (x - c).length() > src.shape.radius)
                 continue;
-            s.particles.add(Vec3f(x), vel, r, ParticleKind::Spray);
+            addSpray(s, Vec3f(x), vel, r);
             ++k;
         }
     }
@@ -222,20 +260,17 @@ void emitSources(SimState& s, const Scene& scene, double dt)
 void move(SimState& s, const Scene& scene, const Settings& st, Workspace& ws, double dt)
 {
     emitSources(s, scene, dt);
-    ParticleSet& p = s.particles;
+    ParticleSet& p = s.spray;
     const float h = float(dt);
     std::vector<uint8_t> keep(p.size(), 1);
     tbb::parallel_for(size_t(0), p.size(), [&](size_t i) {
-        if (p.kind[i] != ParticleKind::Spray) return;
         p.position[i] += h * p.velocity[i];
         if (!applyBoundaries(s, scene, i)) keep[i] = 0;
     });
     if (std::find(keep.begin(), keep.end(), 0) != keep.end()) p.compact(keep);
     p.sortByLeaf(*s.xform);
     ws.startVelocity = p.velocity;
-    tbb::parallel_for(size_t(0), p.size(), [&](size_t i) {
-        if (p.kind[i] == ParticleKind::Spray) p.velocity[i] += h * st.gravity;
-    });
+    tbb::parallel_for(size_t(0), p.size(), [&](size_t i) { p.velocity[i] += h * st.gravity; });
 }
 
 void seedInitial(SimState& s, const Scene& scene)
@@ -253,7 +288,7 @@ void seedInitial(SimState& s, const Scene& scene)
                 const Vec3d w(x[0], x[1], x[2]);
                 if (!domain.isInside(w))
                     throw InputError(spec.jsonPath + ".positions: a point lies outside the domain");
-                s.particles.add(Vec3f(w), vel, r, ParticleKind::Spray);
+                addSpray(s, Vec3f(w), vel, r);
             }
             continue;
         }
@@ -308,11 +343,11 @@ void seedInitial(SimState& s, const Scene& scene)
                         const Vec3d w = s.xform->indexToWorld(xi);
                         if (!domain.isInside(w)) continue;
                         if (!inside(xi, w)) continue;
-                        s.particles.add(Vec3f(w), vel, r, ParticleKind::Spray);
+                        addSpray(s, Vec3f(w), vel, r);
                     }
                 }
     }
-    s.particles.sortByLeaf(*s.xform);
+    s.spray.sortByLeaf(*s.xform);
     (void)dx;
 }
 

@@ -43,7 +43,7 @@ double maxParticleSpeed(const ParticleSet& p)
 /// Delete the particles whose position is inside the liquid (phi < 0): the liquid has them.
 size_t absorbIntoLiquid(SimState& view)
 {
-    ParticleSet& p = view.particles;
+    ParticleSet& p = view.spray;
     std::vector<uint8_t> keep(p.size(), 1);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
         auto acc = view.surface->getConstAccessor();
@@ -70,7 +70,7 @@ SimState oneWayView(SimState& liquid, FloatGrid::Ptr surface, Vec3fGrid::Ptr vel
     v.collider = liquid.collider;
     v.surface = std::move(surface);
     v.velocity = std::move(velocity);
-    v.particles = std::move(liquid.spray);
+    v.spray = std::move(liquid.spray);
     v.sph = std::move(liquid.sph);
     v.sourceCarry = std::move(liquid.sourceCarry);
     v.time = liquid.time;
@@ -79,7 +79,7 @@ SimState oneWayView(SimState& liquid, FloatGrid::Ptr surface, Vec3fGrid::Ptr vel
 
 void moveBack(SimState& view, SimState& liquid)
 {
-    liquid.spray = std::move(view.particles);
+    liquid.spray = std::move(view.spray);
     liquid.sph = std::move(view.sph);
     liquid.sourceCarry = std::move(view.sourceCarry);
 }
@@ -148,7 +148,7 @@ size_t emitFromSurface(SimState& view, const Scene& scene, const SurfaceEmission
     size_t added = 0;
     for (const auto& list : out)
         for (const Seed& s : list) {
-            view.particles.add(s.x, s.v, r, ParticleKind::Spray);
+            view.spray.add(s.x, s.v, r, ParticleKind::Spray);
             ++added;
         }
     return added;
@@ -170,7 +170,7 @@ OneWayStats OneWaySpray::advance(SimState& view, double frameEnd,
     while (view.time < frameEnd - 1e-12 * frameEnd) {
         if (interrupted && interrupted()) throw Interrupted();
         const double timeLeft = frameEnd - view.time;
-        double dt = std::min(timeLeft, cflStepLength(std::max(maxParticleSpeed(view.particles),
+        double dt = std::min(timeLeft, cflStepLength(std::max(maxParticleSpeed(view.spray),
                                                               liquidSpeed),
                                                      gmag, dx,
                                                      std::min(mScene.spray.cfl, mScene.time.maxCfl)));
@@ -182,7 +182,7 @@ OneWayStats OneWaySpray::advance(SimState& view, double frameEnd,
         if (const size_t n = absorbIntoLiquid(view)) {
             stats.absorbed += n;
             // move() recorded v^n before the compaction: v^n = v - dt g for every particle.
-            mWs.startVelocity = view.particles.velocity;
+            mWs.startVelocity = view.spray.velocity;
             for (Vec3f& v : mWs.startVelocity) v -= float(dt) * mSettings.gravity;
         }
         computeWeights(view, mSettings, mWs);
@@ -192,7 +192,7 @@ OneWayStats OneWaySpray::advance(SimState& view, double frameEnd,
         gather(view, mScene, mSettings, mWs, dt);
         view.time = dt >= timeLeft ? frameEnd : view.time + dt;
         ++stats.substeps;
-        stats.maxSpeed = maxParticleSpeed(view.particles);
+        stats.maxSpeed = maxParticleSpeed(view.spray);
         if (!std::isfinite(stats.maxSpeed))
             throw SimulationError("the one-way spray produced NaN or infinite velocities at t = " +
                                   std::to_string(view.time) + " s");

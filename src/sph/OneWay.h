@@ -27,7 +27,7 @@ struct OneWayStats {
 class OneWaySpray {
 public:
     explicit OneWaySpray(const Scene& scene);
-    /// Advance @a view (particles = the spray, sph grids, source carry, time) to @a frameEnd.
+    /// Advance @a view (spray, sph grids, source carry, time) to @a frameEnd.
     /// view.surface and view.velocity are the liquid at the frame's end and are only read.
     /// Throws SimulationError on a non-finite particle velocity.
     OneWayStats advance(SimState& view, double frameEnd, const std::function<bool()>& interrupted);

@@ -94,7 +94,24 @@ struct Conversion {
 /// as full) it becomes level-set liquid (method.md 4.8). Returns what changed.
 Conversion convertDense(SimState& s, const Scene& scene, const Settings& st);
 
-/// Keep particle @a i at least its collision distance off walls and out of the collider;
+/// The SPH particles are `s.spray` in every SPH mode (sph_only, two_way, one-way's own pass), so
+/// the SPH stages' cost follows the spray, never the markers. In sph_only and two_way, particles
+/// change sets (a removed marker becomes spray, spray that rejoins becomes a marker), so their
+/// ids come from one counter over both sets.
+int64_t takeId(SimState& s);
+/// Add an SPH particle to s.spray with an id from takeId.
+void addSpray(SimState& s, const openvdb::Vec3f& x, const openvdb::Vec3f& v, float radius);
+/// Move the particles of kind @a kind from @a from to the end of @a to, ids and every attribute
+/// kept, the order of both preserved (neither is re-sorted). Returns how many moved.
+size_t transferKind(ParticleSet& from, ParticleSet& to, ParticleKind kind);
+/// Whether the scene's removed negative markers become SPH particles in s.spray (sph_only and
+/// two_way); off and one-way keep them ballistic among the markers.
+inline bool removedBecomeSph(const SpraySpec& spray)
+{
+    return spray.twoWay() || spray.coupling == SpraySpec::Coupling::SphOnly;
+}
+
+/// Keep particle @a i of s.spray at least its collision distance off walls and out of the collider;
 /// removes the inward velocity. Returns false if the particle left through an open side.
 bool applyBoundaries(SimState& s, const Scene& scene, size_t i);
 

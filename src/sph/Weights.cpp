@@ -62,7 +62,7 @@ Coord mirrored(const Settings& st, Coord c)
 
 void computeWeights(SimState& s, const Settings& st, Workspace& ws)
 {
-    const ParticleSet& p = s.particles;
+    const ParticleSet& p = s.spray;
     const Kernel K(st.radius);
     ws.view = makeView(p, *s.xform);
     ws.plan = planLeaves(p, ws.view);

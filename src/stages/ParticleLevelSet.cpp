@@ -7,6 +7,7 @@
 #include "core/Fields.h"
 #include "core/MacSampler.h"
 #include "levelset/ParticleLevelSet.h"
+#include "sph/Sph.h"
 #include "stages/Stage.h"
 
 #include <openvdb/tools/Interpolation.h>
@@ -137,8 +138,16 @@ public:
                           spray.reincorporation.active(s.time);
         const BBoxd domain(s.xform->indexToWorld(Vec3d(-0.5)),
                            s.xform->indexToWorld(s.cells.asVec3d() - Vec3d(0.5)));
-        settleMarkers(phi, p, mSettings, [&mac](const Vec3f& x) { return MacSampler(mac)(x); },
-                      &log, domain, solid);
+        const auto sampleVelocity = [&mac](const Vec3f& x) { return MacSampler(mac)(x); };
+        settleMarkers(phi, p, mSettings, sampleVelocity, &log, domain, solid);
+        if (sph::removedBecomeSph(spray)) {
+            // The SPH particles are their own set: the same rules over it (reincorporation, the
+            // domain), then this step's removed negatives join it and rejoined spray leaves it.
+            settleMarkers(phi, s.spray, mSettings, sampleVelocity, &log, domain, solid);
+            const size_t removed = sph::transferKind(p, s.spray, ParticleKind::Spray);
+            const size_t rejoined = sph::transferKind(s.spray, p, ParticleKind::Negative);
+            if (removed || rejoined || s.spray.buckets.empty()) s.spray.sortByLeaf(*s.xform);
+        }
         if (spray.oneWay())
             for (const auto& e : log.removedNegative) s.sprayPending.push_back(e.id);
         if (spray.twoWay()) transferRejoinedMomentum(s, ctx.scene, log);
