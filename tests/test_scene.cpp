@@ -396,7 +396,7 @@ TEST(SceneRoundTrip, SceneToJsonFillsInDefaultsAndAbsolutePaths)
                             "\"frames\": 48", "\"max_substeps\": 20", "\"density\": 1000",
                             "\"velocity_advection\": \"maccormack\"", "\"maccormack_band\": 3",
                             "\"pressure_tolerance\": 1e-06", "\"pressure_max_iterations\": 2000",
-                            "\"preconditioner\": \"mg\"", "\"cfl\": 2", "\"cfl\": 1", "\"extrapolation_cells\": 0",
+                            "\"preconditioner\": \"mg\"", "\"cfl\": 3", "\"cfl\": 1", "\"extrapolation_cells\": 0",
                             "\"initial\": []", "\"colliders\": []", "\"coupling\": \"off\"",
                             "\"compression\": \"blosc\""}) {
         EXPECT_NE(text.find(key), std::string::npos) << key << " missing in\n" << text;

@@ -41,14 +41,16 @@ constexpr double kJetFlux = 0.08 * 0.08 * 1.0;
 
 TEST(Sources, BoxSourceAddsItsAnalyticFlux)
 {
-    const Scene scene = parseScene(jetScene("[]", 9), ".");
+    const Scene scene = parseScene(jetScene("[]", 12), ".");
     Simulation sim(scene);
     std::map<int, double> volume;
-    for (int f = 1; f <= 9; ++f) volume[f] = sim.advanceFrame().liquidVolume;
+    for (int f = 1; f <= 12; ++f) volume[f] = sim.advanceFrame().liquidVolume;
     // From frame 6 (0.2 s: volume control has returned the start-up deficit, the box's edges
-    // rounded by the first advection, within 4 tau) to frame 9 (0.3 s, before the jet's front
-    // reaches the open side at x = 0.64 m).
-    const double rate = (volume[9] - volume[6]) / (3.0 / 30.0);
+    // rounded by the first advection, within 4 tau) to frame 12 (0.4 s: the jet's front is at
+    // 0.52 m, short of the open side at x = 0.64 m). One step a frame moves the jet 1.6 cells
+    // while the box refills each step, so single frames gain 0.55-1.4x the mean: six frames
+    // average it (a three-frame window was up to 7 % off the mean).
+    const double rate = (volume[12] - volume[6]) / (6.0 / 30.0);
     std::string trace;
     for (auto& [f, v] : volume) trace += std::to_string(v * 1e4).substr(0, 6) + " ";
     EXPECT_NEAR(rate, kJetFlux, 0.05 * kJetFlux) << trace;

@@ -102,8 +102,9 @@ struct DomainSpec {
 struct TimeSpec {
     double fps = 24;
     int frames = 48;
-    /// CFL 2 gives the dam break's front and volume in 0.65x the time of CFL 1 (`spindrift sweep`).
-    double cfl = 2.0;
+    /// CFL 3: at 30 fps frames the dam break's front is as close as at CFL 2 in 0.65-0.76x the
+    /// time, its volume within 0.5 % uncontrolled; CFL 4 lost 2 % (`spindrift sweep`, README).
+    double cfl = 3.0;
     int maxSubsteps = 20;
     /// Hard ceiling on any substep's CFL: substeps are raised past max_substeps to keep it, and
     /// a larger `cfl` is lowered to it (both with a warning). Above it the interface loses
