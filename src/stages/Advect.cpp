@@ -111,8 +111,6 @@ private:
             if (mMacCormack) {
                 phi.emplace(s.surface->tree());
                 if (s.collider) solid.emplace(s.collider->tree());
-                corr[n].lo.resize(LeafT::SIZE);
-                corr[n].hi.resize(LeafT::SIZE);
             }
             for (auto it = leaf.beginValueOn(); it; ++it) {
                 const Coord ijk = it.getCoord();
@@ -128,6 +126,11 @@ private:
                 }
                 it.setValue(u);
                 if (correct) {
+                    // Leaves wholly inside the band never correct: no arrays for them.
+                    if (corr[n].lo.empty()) {
+                        corr[n].lo.resize(LeafT::SIZE);
+                        corr[n].hi.resize(LeafT::SIZE);
+                    }
                     corr[n].on.setOn(it.pos());
                     corr[n].lo[it.pos()] = lo;
                     corr[n].hi[it.pos()] = hi;
