@@ -5,6 +5,7 @@
 
 #include <openvdb/openvdb.h>
 
+#include "core/LeafBlock.h"
 #include "core/LeafStencil.h"
 
 #include <algorithm>
@@ -83,64 +84,21 @@ private:
     const openvdb::math::Transform* mXform;
 };
 
-/// The MAC velocity around one leaf, copied densely: the leaf's 8^3 voxels and a halo of
-/// `halo` voxels on every side, read from the neighbouring leaves' buffers (a missing leaf is
-/// one tile value). A sample whose stencil lies in the block reads it with no tree access; any
-/// other goes through the tree. Both give sampleComponent's values bitwise.
+/// The MAC velocity around one leaf, copied densely (core/LeafBlock.h) with a halo of `halo`
+/// voxels on every side. Samples give sampleComponent's values bitwise.
 class VelocityBlock {
 public:
-    VelocityBlock(const openvdb::Vec3fTree& tree, int halo)
-        : mAcc(tree), mHalo(halo), mSide(kLeaf + 2 * halo),
-          mData(size_t(mSide) * size_t(mSide) * size_t(mSide))
-    {
-    }
-    bool loaded() const { return mLoaded; }
+    VelocityBlock(const openvdb::Vec3fTree& tree, int halo) : mBlock(tree, halo) {}
+    bool loaded() const { return mBlock.loaded(); }
     /// The origin of the leaf the block is centred on.
-    openvdb::Coord leafOrigin() const { return mOrigin + openvdb::Coord(mHalo); }
-    static openvdb::Coord leafOf(const openvdb::Coord& c)
-    {
-        return openvdb::Coord(c[0] & ~(kLeaf - 1), c[1] & ~(kLeaf - 1), c[2] & ~(kLeaf - 1));
-    }
-
+    openvdb::Coord leafOrigin() const { return mBlock.leafOrigin(); }
+    static openvdb::Coord leafOf(const openvdb::Coord& c) { return Block::leafOf(c); }
     /// Copy the block around the leaf at @a leafOrigin.
-    void load(const openvdb::Coord& leafOrigin)
-    {
-        using openvdb::Coord;
-        mOrigin = leafOrigin - Coord(mHalo);
-        const openvdb::CoordBBox block(mOrigin, mOrigin + Coord(mSide - 1));
-        const Coord first = leafOf(block.min()), last = leafOf(block.max());
-        for (int x = first[0]; x <= last[0]; x += kLeaf)
-            for (int y = first[1]; y <= last[1]; y += kLeaf)
-                for (int z = first[2]; z <= last[2]; z += kLeaf) {
-                    const Coord l(x, y, z);
-                    openvdb::CoordBBox part(l, l + Coord(kLeaf - 1));
-                    part.intersect(block);
-                    const auto* leaf = mAcc.probeConstLeaf(l);
-                    const openvdb::Vec3f* data = leaf ? leaf->buffer().data() : nullptr;
-                    const openvdb::Vec3f tile = leaf ? openvdb::Vec3f(0.0f) : mAcc.getValue(l);
-                    for (int i = part.min()[0]; i <= part.max()[0]; ++i)
-                        for (int j = part.min()[1]; j <= part.max()[1]; ++j) {
-                            openvdb::Vec3f* out = &mData[index(Coord(i, j, part.min()[2]))];
-                            if (data) {
-                                const auto* in =
-                                    data + LeafT::coordToOffset(Coord(i, j, part.min()[2]));
-                                std::copy(in, in + (part.max()[2] - part.min()[2] + 1), out);
-                            } else {
-                                std::fill(out, out + (part.max()[2] - part.min()[2] + 1), tile);
-                            }
-                        }
-                }
-        mLoaded = true;
-    }
-
+    void load(const openvdb::Coord& leafOrigin) { mBlock.load(leafOrigin); }
     /// True if the 2x2x2 stencil from @a c lies in the block.
-    bool holds(const openvdb::Coord& c) const
-    {
-        if (!mLoaded) return false;
-        for (int d = 0; d < 3; ++d)
-            if (c[d] < mOrigin[d] || c[d] + 1 >= mOrigin[d] + mSide) return false;
-        return true;
-    }
+    bool holds(const openvdb::Coord& c) const { return mBlock.holds(c); }
+    /// LeafBlock::follow: for samples in leaf order.
+    bool follow(const openvdb::Coord& c) { return mBlock.follow(c); }
 
     /// sampleComponent(tree, a, p, lo, hi).
     float component(int a, const openvdb::Vec3d& p, float* lo = nullptr, float* hi = nullptr)
@@ -148,43 +106,32 @@ public:
         openvdb::Vec3d q = p;
         q[a] += 0.5;
         const openvdb::Coord c(int(std::floor(q[0])), int(std::floor(q[1])), int(std::floor(q[2])));
-        if (!holds(c)) return sampleComponent(mAcc, a, p, lo, hi);
+        if (!holds(c)) return sampleComponent(accessor(), a, p, lo, hi);
         return componentInBlock(a, q, c, lo, hi);
     }
     openvdb::Vec3d velocity(const openvdb::Vec3d& p)
     {
         return openvdb::Vec3d(component(0, p), component(1, p), component(2, p));
     }
-    openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>& accessor() { return mAcc; }
+    openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>& accessor() { return mBlock.accessor(); }
 
     /// The sample from a stencil known to lie in the block (@a q shifted, @a c its floor).
     float componentInBlock(int a, const openvdb::Vec3d& q, const openvdb::Coord& c,
                            float* lo = nullptr, float* hi = nullptr) const
     {
-        const size_t base = index(c), sy = size_t(mSide), sx = sy * sy;
+        const openvdb::Vec3f* base = mBlock.at(c);
+        const size_t sx = mBlock.strideX(), sy = mBlock.strideY();
         float v[2][2][2];
         for (int i = 0; i < 2; ++i)
             for (int j = 0; j < 2; ++j)
-                for (int k = 0; k < 2; ++k) v[i][j][k] = mData[base + i * sx + j * sy + k][a];
+                for (int k = 0; k < 2; ++k) v[i][j][k] = base[i * sx + j * sy + k][a];
         stencilExtrema(v, lo, hi);
         return interpolateStencil(v, q - c.asVec3d());
     }
 
 private:
-    using LeafT = openvdb::Vec3fTree::LeafNodeType;
-    static constexpr int kLeaf = int(LeafT::DIM);
-
-    size_t index(const openvdb::Coord& c) const
-    {
-        const openvdb::Coord o = c - mOrigin;
-        return (size_t(o[0]) * size_t(mSide) + size_t(o[1])) * size_t(mSide) + size_t(o[2]);
-    }
-
-    openvdb::tree::ValueAccessor<const openvdb::Vec3fTree> mAcc;
-    int mHalo, mSide;
-    std::vector<openvdb::Vec3f> mData;
-    openvdb::Coord mOrigin;
-    bool mLoaded = false;
+    using Block = LeafBlock<openvdb::Vec3fTree>;
+    Block mBlock;
 };
 
 /// MacSampler for particles sorted by leaf (ParticleSet::sortByLeaf): a VelocityBlock with a
@@ -205,29 +152,18 @@ public:
             q[a] += 0.5;
             const openvdb::Coord c(int(std::floor(q[0])), int(std::floor(q[1])),
                                    int(std::floor(q[2])));
-            if (!mBlock.holds(c)) {
-                // One miss is a midpoint across the leaf's edge: the tree serves it. A run of
-                // misses means the particles have moved on to the next leaf: move the block.
-                if (!mBlock.loaded() || ++mMisses >= kReloadAfter) {
-                    mBlock.load(VelocityBlock::leafOf(c));
-                    mMisses = 0;
-                }
-                if (!mBlock.holds(c)) {
-                    out[a] = sampleComponent(mBlock.accessor(), a, p);
-                    continue;
-                }
+            if (!mBlock.follow(c)) {
+                out[a] = sampleComponent(mBlock.accessor(), a, p);
+                continue;
             }
-            mMisses = 0;
             out[a] = mBlock.componentInBlock(a, q, c);
         }
         return out;
     }
 
 private:
-    static constexpr int kReloadAfter = 6;
     VelocityBlock mBlock;
     const openvdb::math::Transform* mXform;
-    int mMisses = 0;
 };
 
 } // namespace spindrift

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "levelset/ParticleLevelSet.h"
 
+#include "core/LeafBlock.h"
 #include "levelset/LevelSetAdvect.h"
 
 #include <openvdb/tools/LevelSetTracker.h>
@@ -38,8 +39,15 @@ float sampleWorld(Accessor& acc, const math::Transform& xform, const Vec3f& x)
     return sampleBox(acc, xform.worldToIndex(Vec3d(x)));
 }
 
+/// phi at world x from samples near one leaf (markers sorted by leaf, seeds of one leaf).
+using PhiSampler = LeafCachedBoxSampler<FloatTree>;
+float sampleWorld(PhiSampler& phiAt, const math::Transform& xform, const Vec3f& x)
+{
+    return phiAt(xform.worldToIndex(Vec3d(x)));
+}
+
 /// Unit normal of phi at world x (central differences of the trilinear field).
-Vec3f normalAt(Accessor& acc, const math::Transform& xform, const Vec3f& x)
+Vec3f normalAt(PhiSampler& phiAt, const math::Transform& xform, const Vec3f& x)
 {
     const Vec3d p = xform.worldToIndex(Vec3d(x));
     Vec3d g;
@@ -47,7 +55,7 @@ Vec3f normalAt(Accessor& acc, const math::Transform& xform, const Vec3f& x)
         Vec3d lo = p, hi = p;
         lo[a] -= 0.5;
         hi[a] += 0.5;
-        g[a] = sampleBox(acc, hi) - sampleBox(acc, lo);
+        g[a] = phiAt(hi) - phiAt(lo);
     }
     const double len = g.length();
     return len > 1e-12 ? Vec3f(g / len) : Vec3f(0.0f);
@@ -92,7 +100,7 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
     std::vector<ParticleSet> perLeaf(leaves.leafCount());
     leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t n) {
         if (!cells.hasOverlap(leaf.getNodeBoundingBox())) return; // a local reseed
-        Accessor acc(phi.tree());
+        PhiSampler phiAt(phi.tree()); // loads the leaf's block at its first seed
         std::optional<Accessor> solidAcc;
         if (solid) solidAcc.emplace(solid->tree());
         ParticleSet& out = perLeaf[n];
@@ -111,14 +119,14 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
                                   have + added < s.particlesPerCell; ++attempt) {
                 Vec3f x(xform.indexToWorld(c.asVec3d() +
                                            Vec3d(unit(rng), unit(rng), unit(rng))));
-                float d = sampleWorld(acc, xform, x);
+                float d = sampleWorld(phiAt, xform, x);
                 const float side = d < 0 ? -1.0f : 1.0f;
                 const float target = side * (rMin + goal01(rng) * (band - rMin));
                 // Attraction: step along the normal towards the target distance.
                 float lambda = 1.0f;
                 for (int k = 0; k < 15 && std::abs(d - target) > 0.01f * float(dx); ++k) {
-                    const Vec3f next = x + lambda * (target - d) * normalAt(acc, xform, x);
-                    const float dn = sampleWorld(acc, xform, next);
+                    const Vec3f next = x + lambda * (target - d) * normalAt(phiAt, xform, x);
+                    const float dn = sampleWorld(phiAt, xform, next);
                     if (side * dn < 0 || side * dn > band) {
                         lambda *= 0.5f;
                         continue;
@@ -151,10 +159,11 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     // The few escaped ones then merge their spheres serially, in particle order.
     std::vector<uint8_t> isEscaped(p.size(), 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
-        Accessor acc(phi.tree());
+        LeafCachedBoxSampler<FloatTree> phiAt(phi.tree()); // the markers are sorted by leaf
         for (size_t i = r.begin(); i != r.end(); ++i)
             isEscaped[i] = isMarker(p.kind[i]) &&
-                           -sideOf(p.kind[i]) * sampleWorld(acc, xform, p.position[i]) > p.radius[i];
+                           -sideOf(p.kind[i]) * phiAt(xform.worldToIndex(Vec3d(p.position[i]))) >
+                               p.radius[i];
     });
     std::unordered_map<Coord, std::pair<float, float>> touched;
     Accessor acc(phi.tree());
@@ -254,11 +263,12 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
     };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
         Accessor acc(phi.tree());
+        LeafCachedBoxSampler<FloatTree> phiAt(phi.tree()); // the particles are sorted by leaf
         std::optional<Accessor> solidAcc;
         if (rules.solid) solidAcc.emplace(rules.solid->tree());
         for (size_t i = r.begin(); i != r.end(); ++i) {
             const Vec3d ijk = xform.worldToIndex(Vec3d(p.position[i]));
-            const float d = sampleBox(acc, ijk);
+            const float d = phiAt(ijk);
             const float side = sideOf(p.kind[i]);
             if (rules.radii && isMarker(p.kind[i])) p.radius[i] = std::clamp(side * d, rMin, rMax);
             if (rules.localMaxima && p.kind[i] == ParticleKind::Positive &&
@@ -354,10 +364,10 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
     std::vector<uint8_t> keep(p.size(), 1);
     std::vector<float> depth(p.size(), 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
-        Accessor acc(phi.tree());
+        PhiSampler phiAt(phi.tree()); // the markers are sorted by leaf
         for (size_t i = r.begin(); i != r.end(); ++i) {
             if (!isMarker(p.kind[i])) continue;
-            depth[i] = sideOf(p.kind[i]) * sampleWorld(acc, xform, p.position[i]);
+            depth[i] = sideOf(p.kind[i]) * sampleWorld(phiAt, xform, p.position[i]);
             // Escaped markers are kept: they are the correction's evidence.
             if (depth[i] > far) keep[i] = 0;
         }

@@ -1,0 +1,153 @@
+// SPDX-License-Identifier: Apache-2.0
+/// The leaf-cached samplers (core/LeafBlock.h, core/MacSampler.h) read a dense copy of a leaf
+/// and its halo instead of the tree. They must give the tree's samples wherever the sample
+/// falls: inside the block, across its halo's edge, in a tile, in the background, and while
+/// following samples from leaf to leaf (phi OpenVDB's BoxSampler, the MAC velocity MacSampler,
+/// both bitwise); and trilinear sampling must reproduce a linear field exactly (to
+/// float rounding).
+#include "core/LeafBlock.h"
+#include "core/MacSampler.h"
+
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/SignedFloodFill.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+using namespace spindrift;
+using openvdb::Coord;
+using openvdb::Vec3d;
+
+namespace {
+
+/// Index-space points in leaf order, each jittered up to @a spread voxels from its leaf, as
+/// markers are after a move: most inside the block, some across its edge or in the next leaf.
+template<typename TreeT>
+std::vector<Vec3d> pointsByLeaf(const TreeT& tree, double spread, int perLeaf, unsigned seed)
+{
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> inLeaf(0.0, 8.0), jitter(-spread, spread);
+    std::vector<Vec3d> out;
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+        const Vec3d o = leaf->origin().asVec3d();
+        for (int n = 0; n < perLeaf; ++n)
+            out.push_back(o + Vec3d(inLeaf(rng), inLeaf(rng), inLeaf(rng)) +
+                          Vec3d(jitter(rng), jitter(rng), jitter(rng)));
+    }
+    // Points far outside the narrow band: the deep inside tiles and the outside background.
+    for (int n = 0; n < 200; ++n) out.push_back(Vec3d(jitter(rng), jitter(rng), jitter(rng)) * 10.0);
+    for (int n = 0; n < 200; ++n) out.push_back(Vec3d(200.0) + Vec3d(jitter(rng), 0, 0));
+    return out;
+}
+
+} // namespace
+
+TEST(LeafCachedSamplers, PhiEqualsOpenVdbsBoxSamplerBitwiseInBlocksTilesAndBackground)
+{
+    // A sphere of radius 40 voxels: a narrow band of leaves around inside tiles.
+    auto phi = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(40.0f, openvdb::Vec3f(0.0f),
+                                                                       1.0f, 3.0f);
+    openvdb::tools::signedFloodFill(phi->tree());
+    ASSERT_GT(phi->tree().activeTileCount() + phi->tree().leafCount(), 100u);
+    auto acc = phi->getConstAccessor();
+    for (double spread : {0.5, 3.0, 12.0}) {
+        LeafCachedBoxSampler<openvdb::FloatTree> cached(phi->tree());
+        size_t n = 0, inside = 0;
+        for (const Vec3d& p : pointsByLeaf(phi->tree(), spread, 40, 7u)) {
+            const float expected = openvdb::tools::BoxSampler::sample(acc, p);
+            ASSERT_EQ(cached(p), expected) << "at " << p << ", spread " << spread;
+            ++n;
+            if (expected < 0) ++inside;
+        }
+        EXPECT_GT(inside, n / 10) << "the points sample both sides";
+    }
+}
+
+TEST(LeafCachedSamplers, PhiOfALinearFieldIsExactAcrossLeafEdges)
+{
+    // phi = a . x + b over a 3x3x3 block of leaves: trilinear sampling reproduces it exactly
+    // (to float rounding), wherever the stencil falls.
+    openvdb::FloatGrid grid(0.0f);
+    const Vec3d a(0.25, -0.5, 0.125);
+    const double b = 1.5;
+    auto w = grid.getAccessor();
+    for (int i = -8; i < 16; ++i)
+        for (int j = -8; j < 16; ++j)
+            for (int k = -8; k < 16; ++k) w.setValue(Coord(i, j, k), float(a.dot(Vec3d(i, j, k)) + b));
+    LeafCachedBoxSampler<openvdb::FloatTree> cached(grid.tree());
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-7.0, 14.0);
+    for (int n = 0; n < 5000; ++n) {
+        const Vec3d p(u(rng), u(rng), u(rng));
+        EXPECT_NEAR(cached(p), a.dot(p) + b, 1e-5) << "at " << p;
+    }
+}
+
+TEST(LeafCachedSamplers, MacVelocityEqualsTheTreeSamplerBitwiseAndALinearFieldExactly)
+{
+    // A MAC grid of a linear velocity u = A x + c, each component stored at its face
+    // (voxel ijk's component a sits at ijk - 0.5 e_a), over a 3x3x3 block of leaves.
+    openvdb::Vec3fGrid mac(openvdb::Vec3f(0.0f));
+    const openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(0.1);
+    mac.setTransform(xf);
+    const openvdb::Mat3d A(0.3, -0.2, 0.1, 0.05, 0.4, -0.3, -0.1, 0.2, 0.25);
+    const Vec3d c(1.0, -2.0, 0.5);
+    auto field = [&](int comp, const Vec3d& x) { return (A * x)[comp] + c[comp]; };
+    auto w = mac.getAccessor();
+    for (int i = -8; i < 16; ++i)
+        for (int j = -8; j < 16; ++j)
+            for (int k = -8; k < 16; ++k) {
+                openvdb::Vec3f v;
+                for (int comp = 0; comp < 3; ++comp) {
+                    Vec3d face(i, j, k);
+                    face[comp] -= 0.5;
+                    v[comp] = float(field(comp, face));
+                }
+                w.setValue(Coord(i, j, k), v);
+            }
+    LeafCachedMacSampler cached(mac);
+    MacSampler tree(mac);
+    // The positions are stored, as particles' are: GCC 12's SLP vectorizer drops the rounding
+    // of a Vec3f made from a Vec3d and used at once (measured), which would hand the two
+    // samplers different points.
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> inner(-6.5, 14.5);
+    std::vector<openvdb::Vec3f> points;
+    for (int n = 0; n < 5000; ++n)
+        points.emplace_back(xf->indexToWorld(Vec3d(inner(rng), inner(rng), inner(rng))));
+    size_t sampled = 0;
+    for (const openvdb::Vec3f& world : points) {
+        const openvdb::Vec3f got = cached(world), expected = tree(world);
+        ASSERT_EQ(got, expected) << "at " << world;
+        const Vec3d ijk = xf->worldToIndex(Vec3d(world));
+        for (int comp = 0; comp < 3; ++comp)
+            EXPECT_NEAR(got[comp], field(comp, ijk), 1e-5) << "component " << comp << " at " << world;
+        ++sampled;
+    }
+    EXPECT_EQ(sampled, 5000u);
+}
+
+TEST(LeafCachedSamplers, FollowingMovesTheBlockOnlyAfterARunOfMisses)
+{
+    openvdb::FloatGrid grid(0.0f);
+    auto w = grid.getAccessor();
+    for (int i = 0; i < 24; ++i) w.setValue(Coord(i, 0, 0), float(i));
+    LeafBlock<openvdb::FloatTree> block(grid.tree(), 2);
+    EXPECT_TRUE(block.follow(Coord(1, 0, 0))); // the first sample loads its leaf
+    EXPECT_EQ(block.leafOrigin(), Coord(0));
+    EXPECT_TRUE(block.follow(Coord(8, 0, 0)));  // in the halo: no reload
+    EXPECT_FALSE(block.follow(Coord(12, 0, 0))); // one stray sample: the tree serves it
+    EXPECT_EQ(block.leafOrigin(), Coord(0));
+    for (int n = 0; n < 4; ++n) EXPECT_FALSE(block.follow(Coord(12, 0, 0)));
+    EXPECT_TRUE(block.follow(Coord(12, 0, 0))); // the sixth miss in a row moves the block
+    EXPECT_EQ(block.leafOrigin(), Coord(8, 0, 0));
+    float v[2][2][2];
+    block.stencil(Coord(12, 0, 0), v);
+    EXPECT_EQ(v[0][0][0], 12.0f);
+    EXPECT_EQ(v[1][0][0], 13.0f);
+}
