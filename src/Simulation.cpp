@@ -60,7 +60,7 @@ Simulation::Simulation(const Scene& scene, SimState state)
     // Checkpoints written before the SPH particles had their own set hold them among the
     // markers: move them to `spray`, where every SPH stage looks.
     if (sph::removedBecomeSph(mScene.spray) &&
-        sph::transferKind(mState.particles, mState.spray, ParticleKind::Spray)) {
+        mState.particles.moveKindTo(ParticleKind::Spray, mState.spray)) {
         mState.particles.sortByLeaf(*mState.xform);
         mState.spray.sortByLeaf(*mState.xform);
     }

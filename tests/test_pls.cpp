@@ -626,3 +626,43 @@ TEST(Particles, SortByLeafGivesTheLeafThenIdOrderFromShuffledAndFromNearlySorted
     shuffled.sortByLeaf(*xform);
     expectLeafIdOrder(shuffled);
 }
+
+TEST(ParticleLevelSet, MovingAKindToAnotherSetKeepsEveryAttributeAndBothOrders)
+{
+    // Five markers and three spray particles interleaved; the spray moves to a set that holds
+    // one particle already. Every attribute travels with its particle, both sets keep their
+    // order, and the receiving set's id counter never falls behind the giving set's.
+    ParticleSet from, to;
+    for (int i = 0; i < 8; ++i) {
+        const ParticleKind k = (i % 3 == 1) ? ParticleKind::Spray : ParticleKind::Negative;
+        from.add(openvdb::Vec3f(float(i), 0, 0), openvdb::Vec3f(0, float(i), 0), 0.1f * float(i), k);
+        from.age.back() = 2.0f * float(i);
+    }
+    to.add(openvdb::Vec3f(-1.0f), openvdb::Vec3f(0.0f), 0.5f, ParticleKind::Spray);
+    to.id.back() = 100;
+    ASSERT_EQ(from.moveKindTo(ParticleKind::Spray, to), 3u);
+    ASSERT_EQ(from.size(), 5u);
+    ASSERT_EQ(to.size(), 4u);
+    const std::vector<int64_t> kept = {0, 2, 3, 5, 6}, moved = {100, 1, 4, 7};
+    for (size_t n = 0; n < kept.size(); ++n) {
+        const int64_t i = kept[n];
+        EXPECT_EQ(from.id[n], i);
+        EXPECT_EQ(from.kind[n], ParticleKind::Negative);
+        EXPECT_EQ(from.position[n][0], float(i));
+        EXPECT_EQ(from.velocity[n][1], float(i));
+        EXPECT_EQ(from.radius[n], 0.1f * float(i));
+        EXPECT_EQ(from.age[n], 2.0f * float(i));
+    }
+    for (size_t n = 1; n < moved.size(); ++n) {
+        const int64_t i = moved[n];
+        EXPECT_EQ(to.id[n], i);
+        EXPECT_EQ(to.kind[n], ParticleKind::Spray);
+        EXPECT_EQ(to.position[n][0], float(i));
+        EXPECT_EQ(to.velocity[n][1], float(i));
+        EXPECT_EQ(to.radius[n], 0.1f * float(i));
+        EXPECT_EQ(to.age[n], 2.0f * float(i));
+    }
+    EXPECT_EQ(to.id[0], 100);
+    EXPECT_GE(to.nextId, from.nextId);
+    EXPECT_EQ(from.moveKindTo(ParticleKind::Spray, to), 0u) << "nothing left to move";
+}

@@ -86,6 +86,7 @@ void expectSameScene(const Scene& a, const Scene& b)
     EXPECT_EQ(a.solver.pressureMaxIterations, b.solver.pressureMaxIterations);
     EXPECT_EQ(a.solver.preconditioner, b.solver.preconditioner);
     EXPECT_EQ(a.solver.extrapolationCells, b.solver.extrapolationCells);
+    EXPECT_EQ(a.solver.traceStepCells, b.solver.traceStepCells);
     expectSameShapes(a.liquid.initial, b.liquid.initial);
     expectSameShapes(a.colliders, b.colliders);
     EXPECT_EQ(a.spray.coupling, b.spray.coupling);
@@ -155,6 +156,7 @@ TEST(SceneParse, FullExampleParsesWithEveryValue)
     EXPECT_EQ(s.solver.pressureMaxIterations, 500);
     EXPECT_EQ(s.solver.preconditioner, SolverSpec::Preconditioner::IncompleteCholesky);
     EXPECT_EQ(s.solver.extrapolationCells, 0);
+    EXPECT_EQ(s.solver.traceStepCells, 1.0);
 
     ASSERT_EQ(s.liquid.initial.size(), 3u);
     const ShapeSpec& box = s.liquid.initial[0];
@@ -365,7 +367,8 @@ TEST(SceneRoundTrip, SceneToJsonReproducesEqualScene)
         "physics": { "gravity": [0.5, -1.62, 0], "density": 917.3, "vorticity": 0.25 },
         "solver": { "velocity_advection": "semi_lagrangian", "maccormack_band": 0,
                     "pressure_tolerance": 3.3e-9, "pressure_max_iterations": 12,
-                    "preconditioner": "jacobi", "extrapolation_cells": 6 },
+                    "preconditioner": "jacobi", "extrapolation_cells": 6,
+                    "trace_step_cells": 1.5 },
         "liquid": { "initial": [ { "type": "box", "min": [0,0.1,0], "max": [0.4,0.4,0.6],
                                    "velocity": [1,0,0] },
                                  { "type": "sphere", "center": [0.1,1,0.3], "radius": 0.15 },
@@ -397,6 +400,7 @@ TEST(SceneRoundTrip, SceneToJsonFillsInDefaultsAndAbsolutePaths)
                             "\"velocity_advection\": \"maccormack\"", "\"maccormack_band\": 3",
                             "\"pressure_tolerance\": 1e-06", "\"pressure_max_iterations\": 2000",
                             "\"preconditioner\": \"mg\"", "\"cfl\": 3", "\"cfl\": 1", "\"extrapolation_cells\": 0",
+                            "\"trace_step_cells\": 1",
                             "\"initial\": []", "\"colliders\": []", "\"coupling\": \"off\"",
                             "\"compression\": \"blosc\""}) {
         EXPECT_NE(text.find(key), std::string::npos) << key << " missing in\n" << text;
@@ -602,6 +606,10 @@ TEST(SceneErrors, IntegerRangesAreEnforced)
               "solver.pressure_max_iterations: must be >= 1, got 0");
     EXPECT_EQ(errorOf(R"({"solver": {"extrapolation_cells": -2}})"),
               "solver.extrapolation_cells: must be >= 0, got -2");
+    EXPECT_EQ(errorOf(R"({"solver": {"trace_step_cells": 0}})"),
+              "solver.trace_step_cells: must be in (0, 8], got 0");
+    EXPECT_EQ(errorOf(R"({"solver": {"trace_step_cells": 9}})"),
+              "solver.trace_step_cells: must be in (0, 8], got 9");
     EXPECT_EQ(errorOf(R"({"time": {"frames": 10000000000}})"),
               "time.frames: must fit in a 32-bit integer, got 10000000000");
 }

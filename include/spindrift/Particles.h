@@ -59,6 +59,10 @@ struct ParticleSet {
     void sortByLeaf(const openvdb::math::Transform& xform);
     /// Append @a other (ids kept).
     void append(const ParticleSet& other);
+    /// Move the particles of kind @a k to the end of @a to, ids and every attribute kept, the
+    /// order of both preserved (one pass; neither set is re-sorted, so a set that changed has
+    /// no buckets until its owner sorts it). Returns how many moved.
+    size_t moveKindTo(ParticleKind k, ParticleSet& to);
 };
 
 } // namespace spindrift

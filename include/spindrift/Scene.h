@@ -135,6 +135,9 @@ struct SolverSpec {
     /// 256, half the time; IC(0)'s triangular solves are serial.
     Preconditioner preconditioner = Preconditioner::Multigrid;
     int extrapolationCells = 0;      ///< 0 = automatic: ceil(cfl) + 2
+    /// Cells one RK2 sub-step of a back-trace or a marker's move may cross (a step that moves
+    /// farther is split evenly).
+    double traceStepCells = 1.0;
 };
 
 /// Particle level set (issue 4). Keys live under "particle_level_set".

@@ -100,7 +100,7 @@ void deleteOutside(ParticleSet& particles, const openvdb::BBoxd& domain,
 /// RK2 through the velocity field of markers (and bubbles, with @a bubbleRise added when deep);
 /// spray moves ballistically on the exact parabola, x += dt v + dt^2 g / 2, then v += dt g,
 /// unless @a moveSpray is false (the SPH stages move it). Markers move in RK2 sub-steps of at
-/// most @a maxMove (m; one cell in the simulation). @a makeSampler() returns a callable
+/// most @a maxMove (m; `solver.trace_step_cells` cells in the simulation). @a makeSampler() returns a callable
 /// `Vec3f(const Vec3f& world)` for one thread.
 template<typename SamplerFactory>
 void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
@@ -117,7 +117,7 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
             switch (p.kind[i]) {
             case ParticleKind::Negative:
             case ParticleKind::Positive: {
-                // Sub-steps of at most one cell (@a maxMove), as the level set's back-trace.
+                // Sub-steps of at most @a maxMove, as the level set's back-trace.
                 float left = h;
                 for (int k = 0; k < 256 && left > 0.0f; ++k) {
                     const openvdb::Vec3f v = u(x);

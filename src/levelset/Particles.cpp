@@ -68,6 +68,43 @@ void ParticleSet::append(const ParticleSet& o)
     buckets.clear();
 }
 
+size_t ParticleSet::moveKindTo(ParticleKind k, ParticleSet& to)
+{
+    size_t out = 0;
+    for (size_t i = 0; i < size(); ++i) {
+        if (kind[i] == k) {
+            to.position.push_back(position[i]);
+            to.velocity.push_back(velocity[i]);
+            to.radius.push_back(radius[i]);
+            to.id.push_back(id[i]);
+            to.kind.push_back(kind[i]);
+            to.age.push_back(age[i]);
+            continue;
+        }
+        if (out != i) {
+            position[out] = position[i];
+            velocity[out] = velocity[i];
+            radius[out] = radius[i];
+            id[out] = id[i];
+            kind[out] = kind[i];
+            age[out] = age[i];
+        }
+        ++out;
+    }
+    const size_t moved = size() - out;
+    if (moved == 0) return 0;
+    position.resize(out);
+    velocity.resize(out);
+    radius.resize(out);
+    id.resize(out);
+    kind.resize(out);
+    age.resize(out);
+    buckets.clear();
+    to.nextId = std::max(to.nextId, nextId);
+    to.buckets.clear();
+    return moved;
+}
+
 namespace {
 template<typename T>
 void permute(std::vector<T>& v, const std::vector<size_t>& order)

@@ -75,7 +75,8 @@ SolverSpec parseSolver(const Json& root)
     const std::string path = "solver";
     const Json& j = getObject("", root, path,
                               {"velocity_advection", "maccormack_band", "pressure_tolerance",
-                               "pressure_max_iterations", "preconditioner", "extrapolation_cells"});
+                               "pressure_max_iterations", "preconditioner", "extrapolation_cells",
+                               "trace_step_cells"});
     SolverSpec s;
     s.velocityAdvection =
         getEnum(path, j, "velocity_advection", s.velocityAdvection, kAdvectionNames);
@@ -87,6 +88,8 @@ SolverSpec parseSolver(const Json& root)
     s.preconditioner = getEnum(path, j, "preconditioner", s.preconditioner, kPreconditionerNames);
     s.extrapolationCells =
         getInt(path, j, "extrapolation_cells", s.extrapolationCells, kNonNegative);
+    s.traceStepCells =
+        getNumber(path, j, "trace_step_cells", s.traceStepCells, Limit{0, true, 8, false});
     return s;
 }
 
@@ -116,7 +119,8 @@ Json solverToJson(const SolverSpec& s)
             {"pressure_tolerance", s.pressureTolerance},
             {"pressure_max_iterations", s.pressureMaxIterations},
             {"preconditioner", nameOf(s.preconditioner, kPreconditionerNames)},
-            {"extrapolation_cells", s.extrapolationCells}};
+            {"extrapolation_cells", s.extrapolationCells},
+            {"trace_step_cells", s.traceStepCells}};
 }
 
 } // namespace spindrift::scenejson

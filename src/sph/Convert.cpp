@@ -149,7 +149,7 @@ Conversion convertDense(SimState& s, const Scene& scene, const Settings& st)
     };
     reclassify(s.spray);
     reclassify(p);
-    const size_t converted = transferKind(s.spray, p, ParticleKind::Negative);
+    const size_t converted = s.spray.moveKindTo(ParticleKind::Negative, p);
     if (converted) s.spray.sortByLeaf(*s.xform);
     result.particles = converted;
     if (scene.pls.enabled) {

@@ -138,9 +138,11 @@ std::function<double(const Vec3d&)> TargetDensity::sampler(double time) const
 // ---------------------------------------------------------------------------------------------
 // Boundaries and motion
 
+int64_t peekId(const SimState& s) { return std::max(s.particles.nextId, s.spray.nextId); }
+
 int64_t takeId(SimState& s)
 {
-    const int64_t id = std::max(s.particles.nextId, s.spray.nextId);
+    const int64_t id = peekId(s);
     s.particles.nextId = s.spray.nextId = id + 1;
     return id;
 }
@@ -151,29 +153,6 @@ void addSpray(SimState& s, const Vec3f& x, const Vec3f& v, float radius)
     s.spray.add(x, v, radius, ParticleKind::Spray);
     s.spray.id.back() = id;
     s.spray.nextId = id + 1; // add() counted its own id
-}
-
-size_t transferKind(ParticleSet& from, ParticleSet& to, ParticleKind kind)
-{
-    std::vector<uint8_t> keep(from.size(), 1);
-    size_t moved = 0;
-    for (size_t i = 0; i < from.size(); ++i) {
-        if (from.kind[i] != kind) continue;
-        keep[i] = 0;
-        to.position.push_back(from.position[i]);
-        to.velocity.push_back(from.velocity[i]);
-        to.radius.push_back(from.radius[i]);
-        to.id.push_back(from.id[i]);
-        to.kind.push_back(from.kind[i]);
-        to.age.push_back(from.age.empty() ? 0.0f : from.age[i]);
-        ++moved;
-    }
-    if (moved) {
-        from.compact(keep);
-        to.nextId = std::max(to.nextId, from.nextId);
-        to.buckets.clear(); // stale until the owner re-sorts
-    }
-    return moved;
 }
 
 bool applyBoundaries(SimState& s, const Scene& scene, size_t i)
@@ -238,7 +217,7 @@ void emitSources(SimState& s, const Scene& scene, double dt)
         const double owed = s.sourceCarry[j] + src.rate * (t1 - t0);
         const auto count = size_t(std::floor(owed));
         s.sourceCarry[j] = owed - double(count);
-        std::mt19937_64 rng(mix(uint64_t(std::max(s.particles.nextId, s.spray.nextId)) * 31 + j));
+        std::mt19937_64 rng(mix(uint64_t(peekId(s)) * 31 + j));
         std::uniform_real_distribution<double> u01(0.0, 1.0);
         const BBoxd box = worldBounds(src, nullptr);
         const Vec3d c = box.getCenter();

@@ -99,11 +99,10 @@ Conversion convertDense(SimState& s, const Scene& scene, const Settings& st);
 /// change sets (a removed marker becomes spray, spray that rejoins becomes a marker), so their
 /// ids come from one counter over both sets.
 int64_t takeId(SimState& s);
+/// The id takeId would give next, without taking it (a seed that follows the ids).
+int64_t peekId(const SimState& s);
 /// Add an SPH particle to s.spray with an id from takeId.
 void addSpray(SimState& s, const openvdb::Vec3f& x, const openvdb::Vec3f& v, float radius);
-/// Move the particles of kind @a kind from @a from to the end of @a to, ids and every attribute
-/// kept, the order of both preserved (neither is re-sorted). Returns how many moved.
-size_t transferKind(ParticleSet& from, ParticleSet& to, ParticleKind kind);
 /// Whether the scene's removed negative markers become SPH particles in s.spray (sph_only and
 /// two_way); off and one-way keep them ballistic among the markers.
 inline bool removedBecomeSph(const SpraySpec& spray)

@@ -39,10 +39,11 @@ Vec3d clampToDomain(Vec3d p, const Coord& cells)
 }
 
 /// RK2 back-trace of index position @a p over @a h = dt/dx (index units per m/s), in sub-steps
-/// that each cross at most one cell: above CFL 1 a single midpoint step cuts across curved
-/// streamlines, and the level set loses volume (20 % of a dam break at CFL 50). At CFL <= 1 it
-/// is the one RK2 step, with no extra samples. @a vel is a VelocityBlock.
-Vec3d traceBack(VelocityBlock& vel, Vec3d p, double h, const Coord& cells)
+/// that each cross at most @a maxCells cells (`solver.trace_step_cells`): a single midpoint
+/// step across many cells cuts across curved streamlines, and the level set loses volume (20 %
+/// of a dam break at CFL 50). A trace shorter than that is the one RK2 step, with no extra
+/// samples. @a vel is a VelocityBlock.
+Vec3d traceBack(VelocityBlock& vel, Vec3d p, double h, const Coord& cells, double maxCells)
 {
     constexpr int kMaxSubsteps = 256;  // a CFL-256 step still ends; the last one takes the rest
     double left = h;
@@ -50,7 +51,8 @@ Vec3d traceBack(VelocityBlock& vel, Vec3d p, double h, const Coord& cells)
         const Vec3d v = vel.velocity(p);
         const double cellsMoved = v.length() * std::abs(left);
         double step = left;
-        if (cellsMoved > 1.0 && k + 1 < kMaxSubsteps) step = left / std::ceil(cellsMoved);
+        if (cellsMoved > maxCells && k + 1 < kMaxSubsteps)
+            step = left / std::ceil(cellsMoved / maxCells);
         const Vec3d mid = clampToDomain(p - 0.5 * step * v, cells);
         p = clampToDomain(p - step * vel.velocity(mid), cells);
         left = step == left ? 0.0 : left - step;
@@ -67,7 +69,7 @@ public:
     explicit AdvectStage(const Scene& scene)
         : mMacCormack(scene.solver.velocityAdvection == SolverSpec::Advection::MacCormack),
           mReinitialize(!scene.pls.enabled), mBand(scene.solver.maccormackBand),
-          mExtrapolation(extrapolationCells(scene))
+          mExtrapolation(extrapolationCells(scene)), mTraceCells(scene.solver.traceStepCells)
     {
         for (int i = 0; i < 6; ++i) mWalls[i] = scene.domain.boundary[i] == BoundaryType::Wall;
     }
@@ -121,7 +123,7 @@ private:
                 for (int a = 0; a < 3; ++a) {
                     Vec3d face = ijk.asVec3d();
                     face[a] -= 0.5;
-                    const Vec3d p = traceBack(vel, face, h, s.cells);
+                    const Vec3d p = traceBack(vel, face, h, s.cells, mTraceCells);
                     u[a] = correct ? vel.component(a, p, &lo[a], &hi[a]) : vel.component(a, p);
                 }
                 it.setValue(u);
@@ -155,7 +157,8 @@ private:
                 for (int a = 0; a < 3; ++a) {
                     Vec3d face = ijk.asVec3d();
                     face[a] -= 0.5;
-                    const float uBack = fwd.component(a, traceBack(vel, face, -h, s.cells));
+                    const float uBack =
+                        fwd.component(a, traceBack(vel, face, -h, s.cells, mTraceCells));
                     const float corrected = u[a] + 0.5f * (uOld[a] - uBack);
                     out[a] = std::clamp(corrected, c.lo[pos][a], c.hi[pos][a]);
                 }
@@ -206,7 +209,7 @@ private:
                 }
                 const Coord leaf = VelocityBlock::leafOf(c);
                 if (!vel.loaded() || vel.leafOrigin() != leaf) vel.load(leaf);
-                const Vec3d back = traceBack(vel, inside.asVec3d(), h, s.cells);
+                const Vec3d back = traceBack(vel, inside.asVec3d(), h, s.cells, mTraceCells);
                 float v = sampleLevelSet(in, back);
                 if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
                 return v;
@@ -220,6 +223,7 @@ private:
     bool mReinitialize;
     int mBand;
     int mExtrapolation;
+    double mTraceCells;
 };
 
 } // namespace

@@ -27,7 +27,8 @@ public:
                    float(scene.physics.gravity[2])),
           // Off and one-way: removed negatives fly ballistically here (one-way's SPH spray is
           // its own set). SPH-only and two-way: they are the SPH particles, moved by sphMove.
-          mMoveSpray(!scene.spray.enabled() || scene.spray.oneWay())
+          mMoveSpray(!scene.spray.enabled() || scene.spray.oneWay()),
+          mTraceCells(scene.solver.traceStepCells)
     {
     }
     const char* name() const override { return "advectParticles"; }
@@ -36,12 +37,13 @@ public:
         const Vec3fGrid& mac = *s.velocity;
         advectParticles(s.particles, ctx.dt, mGravity, s.surface.get(),
                         [&mac] { return LeafCachedMacSampler(mac); }, mMoveSpray,
-                        float(s.voxelSize()));
+                        float(mTraceCells * s.voxelSize()));
     }
 
 private:
     Vec3f mGravity;
     bool mMoveSpray; ///< false: SPH particles, moved by sphMove
+    double mTraceCells; ///< solver.trace_step_cells: the longest RK2 sub-step, in cells
 };
 
 /// Two-way: spray that rejoins the liquid hands the grid its momentum m_p v_p (method.md 4.7's
@@ -144,8 +146,8 @@ public:
             // The SPH particles are their own set: the same rules over it (reincorporation, the
             // domain), then this step's removed negatives join it and rejoined spray leaves it.
             settleMarkers(phi, s.spray, mSettings, sampleVelocity, &log, domain, solid);
-            const size_t removed = sph::transferKind(p, s.spray, ParticleKind::Spray);
-            const size_t rejoined = sph::transferKind(s.spray, p, ParticleKind::Negative);
+            const size_t removed = p.moveKindTo(ParticleKind::Spray, s.spray);
+            const size_t rejoined = s.spray.moveKindTo(ParticleKind::Negative, p);
             if (removed || rejoined || s.spray.buckets.empty()) s.spray.sortByLeaf(*s.xform);
         }
         if (spray.oneWay())
