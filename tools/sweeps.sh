@@ -13,11 +13,12 @@ declare -A sweeps=(
   [standing_wave]="standing_wave --resolutions 20,40"
   [dam_break_cfl]="dam_break --resolutions 10,20 --param time.cfl=0.5,1,2,4"
   [dam_break_cfl30]="dam_break --resolutions 10,20,40 --param time.cfl=1,2,3,4 --set time.fps=30 --set time.frames=8"
+  [dam_break_trace]="dam_break --resolutions 10,20,40 --param solver.trace_step_cells=1,1.5,2,3 --set time.fps=30 --set time.frames=8"
   [dam_break_friction]="dam_break --resolutions 10,20 --param physics.wall_friction=0,0.1,1"
   [sph_targeting]="sph_targeting --resolutions 16,32"
 )
 order=(zalesak deformation zalesak_markers hydrostatic standing_wave dam_break_cfl
-       dam_break_cfl30 dam_break_friction sph_targeting)
+       dam_break_cfl30 dam_break_trace dam_break_friction sph_targeting)
 (($#)) && order=("$@")
 mkdir -p "$root/tests/sweeps"
 for name in "${order[@]}"; do
