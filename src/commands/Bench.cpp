@@ -158,7 +158,8 @@ DamResult runDam(int cells, double scale, int frames, bool pls = true,
     r.secondsPerFrame = total / frames;
     for (const auto& [name, sec] : stage) r.stageShare[name] = 100.0 * sec / total;
     r.stateMB = stateMemoryMB(sim.state());
-    r.particleBytes = double(sim.state().particles.memoryBytes());
+    r.particleBytes =
+        double(sim.state().particles.memoryBytes() + sim.state().spray.memoryBytes());
     if (pls) {
         // Finding a leaf's particles: our leaf-sorted arrays against OpenVDB's PointIndexGrid.
         // The sort runs every substep on markers that moved by up to a cell since the last
@@ -299,7 +300,7 @@ SphBench runSph(int cellsAcross, double scale)
 {
     Simulation sim(parseScene(sphBlockScene(cellsAcross, scale), "/tmp"));
     SphBench r;
-    r.particles = sim.state().particles.size();
+    r.particles = sim.state().spray.size(); // the SPH particles' own set
     sim.advanceFrame();
     int substeps = 0;
     for (int f = 0; f < 2; ++f) {
