@@ -54,8 +54,9 @@ struct System {
             double coefficient(const Coord& face, int axis) const
             {
                 if (!varying) return 1.0;
-                const uint32_t h = uint32_t(face.x() * 73856093) ^ uint32_t(face.y() * 19349663) ^
-                                   uint32_t(face.z() * 83492791) ^ uint32_t(axis * 2654435761u);
+                // Unsigned products: the hash wraps (a signed overflow would be undefined).
+                const uint32_t h = uint32_t(face.x()) * 73856093u ^ uint32_t(face.y()) * 19349663u ^
+                                   uint32_t(face.z()) * 83492791u ^ uint32_t(axis) * 2654435761u;
                 return std::pow(10.0, -2.0 + 4.0 * double(h % 1000) / 999.0);
             }
             FaceTerm face(const Coord&, const Coord& nb, const Coord& faceVoxel, int axis)

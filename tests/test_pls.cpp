@@ -643,25 +643,19 @@ TEST(ParticleLevelSet, MovingAKindToAnotherSetKeepsEveryAttributeAndBothOrders)
     ASSERT_EQ(from.moveKindTo(ParticleKind::Spray, to), 3u);
     ASSERT_EQ(from.size(), 5u);
     ASSERT_EQ(to.size(), 4u);
+    // Particle n of @a set is the one added i-th, of kind @a k, with all it was given.
+    auto expectParticle = [](const ParticleSet& set, size_t n, int64_t i, ParticleKind k) {
+        EXPECT_EQ(set.id[n], i);
+        EXPECT_EQ(set.kind[n], k);
+        EXPECT_EQ(set.position[n][0], float(i));
+        EXPECT_EQ(set.velocity[n][1], float(i));
+        EXPECT_EQ(set.radius[n], 0.1f * float(i));
+        EXPECT_EQ(set.age[n], 2.0f * float(i));
+    };
     const std::vector<int64_t> kept = {0, 2, 3, 5, 6}, moved = {100, 1, 4, 7};
-    for (size_t n = 0; n < kept.size(); ++n) {
-        const int64_t i = kept[n];
-        EXPECT_EQ(from.id[n], i);
-        EXPECT_EQ(from.kind[n], ParticleKind::Negative);
-        EXPECT_EQ(from.position[n][0], float(i));
-        EXPECT_EQ(from.velocity[n][1], float(i));
-        EXPECT_EQ(from.radius[n], 0.1f * float(i));
-        EXPECT_EQ(from.age[n], 2.0f * float(i));
-    }
-    for (size_t n = 1; n < moved.size(); ++n) {
-        const int64_t i = moved[n];
-        EXPECT_EQ(to.id[n], i);
-        EXPECT_EQ(to.kind[n], ParticleKind::Spray);
-        EXPECT_EQ(to.position[n][0], float(i));
-        EXPECT_EQ(to.velocity[n][1], float(i));
-        EXPECT_EQ(to.radius[n], 0.1f * float(i));
-        EXPECT_EQ(to.age[n], 2.0f * float(i));
-    }
+    for (size_t n = 0; n < kept.size(); ++n)
+        expectParticle(from, n, kept[n], ParticleKind::Negative);
+    for (size_t n = 1; n < moved.size(); ++n) expectParticle(to, n, moved[n], ParticleKind::Spray);
     EXPECT_EQ(to.id[0], 100);
     EXPECT_GE(to.nextId, from.nextId);
     EXPECT_EQ(from.moveKindTo(ParticleKind::Spray, to), 0u) << "nothing left to move";

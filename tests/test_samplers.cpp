@@ -40,7 +40,8 @@ std::vector<Vec3d> pointsByLeaf(const TreeT& tree, double spread, int perLeaf, u
                           Vec3d(jitter(rng), jitter(rng), jitter(rng)));
     }
     // Points far outside the narrow band: the deep inside tiles and the outside background.
-    for (int n = 0; n < 200; ++n) out.push_back(Vec3d(jitter(rng), jitter(rng), jitter(rng)) * 10.0);
+    for (int n = 0; n < 200; ++n)
+        out.push_back(Vec3d(jitter(rng), jitter(rng), jitter(rng)) * 10.0);
     for (int n = 0; n < 200; ++n) out.push_back(Vec3d(200.0) + Vec3d(jitter(rng), 0, 0));
     return out;
 }
@@ -78,7 +79,8 @@ TEST(LeafCachedSamplers, PhiOfALinearFieldIsExactAcrossLeafEdges)
     auto w = grid.getAccessor();
     for (int i = -8; i < 16; ++i)
         for (int j = -8; j < 16; ++j)
-            for (int k = -8; k < 16; ++k) w.setValue(Coord(i, j, k), float(a.dot(Vec3d(i, j, k)) + b));
+            for (int k = -8; k < 16; ++k)
+                w.setValue(Coord(i, j, k), float(a.dot(Vec3d(i, j, k)) + b));
     LeafCachedBoxSampler<openvdb::FloatTree> cached(grid.tree());
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-7.0, 14.0);
@@ -126,7 +128,8 @@ TEST(LeafCachedSamplers, MacVelocityEqualsTheTreeSamplerBitwiseAndALinearFieldEx
         ASSERT_EQ(got, expected) << "at " << world;
         const Vec3d ijk = xf->worldToIndex(Vec3d(world));
         for (int comp = 0; comp < 3; ++comp)
-            EXPECT_NEAR(got[comp], field(comp, ijk), 1e-5) << "component " << comp << " at " << world;
+            EXPECT_NEAR(got[comp], field(comp, ijk), 1e-5)
+                << "component " << comp << " at " << world;
         ++sampled;
     }
     EXPECT_EQ(sampled, 5000u);

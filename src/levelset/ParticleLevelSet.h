@@ -100,8 +100,8 @@ void deleteOutside(ParticleSet& particles, const openvdb::BBoxd& domain,
 /// RK2 through the velocity field of markers (and bubbles, with @a bubbleRise added when deep);
 /// spray moves ballistically on the exact parabola, x += dt v + dt^2 g / 2, then v += dt g,
 /// unless @a moveSpray is false (the SPH stages move it). Markers move in RK2 sub-steps of at
-/// most @a maxMove (m; `solver.trace_step_cells` cells in the simulation). @a makeSampler() returns a callable
-/// `Vec3f(const Vec3f& world)` for one thread.
+/// most @a maxMove (m; `solver.trace_step_cells` cells in the simulation). @a makeSampler()
+/// returns a callable `Vec3f(const Vec3f& world)` for one thread.
 template<typename SamplerFactory>
 void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
                      const openvdb::FloatGrid* phi, const SamplerFactory& makeSampler,

@@ -34,25 +34,34 @@ void ParticleSet::add(const Vec3f& p, const Vec3f& v, float r, ParticleKind k)
     age.push_back(0.0f);
 }
 
+namespace {
+/// Particle @a i's attributes into slot @a out (out <= i: a compaction in place).
+void keepAt(ParticleSet& p, size_t out, size_t i)
+{
+    p.position[out] = p.position[i];
+    p.velocity[out] = p.velocity[i];
+    p.radius[out] = p.radius[i];
+    p.id[out] = p.id[i];
+    p.kind[out] = p.kind[i];
+    p.age[out] = p.age[i];
+}
+void resizeAll(ParticleSet& p, size_t n)
+{
+    p.position.resize(n);
+    p.velocity.resize(n);
+    p.radius.resize(n);
+    p.id.resize(n);
+    p.kind.resize(n);
+    p.age.resize(n);
+}
+} // namespace
+
 void ParticleSet::compact(const std::vector<uint8_t>& keep)
 {
     size_t out = 0;
-    for (size_t i = 0; i < size(); ++i) {
-        if (!keep[i]) continue;
-        position[out] = position[i];
-        velocity[out] = velocity[i];
-        radius[out] = radius[i];
-        id[out] = id[i];
-        kind[out] = kind[i];
-        age[out] = age[i];
-        ++out;
-    }
-    position.resize(out);
-    velocity.resize(out);
-    radius.resize(out);
-    id.resize(out);
-    kind.resize(out);
-    age.resize(out);
+    for (size_t i = 0; i < size(); ++i)
+        if (keep[i]) keepAt(*this, out++, i);
+    resizeAll(*this, out);
     buckets.clear();
 }
 
@@ -72,33 +81,21 @@ size_t ParticleSet::moveKindTo(ParticleKind k, ParticleSet& to)
 {
     size_t out = 0;
     for (size_t i = 0; i < size(); ++i) {
-        if (kind[i] == k) {
-            to.position.push_back(position[i]);
-            to.velocity.push_back(velocity[i]);
-            to.radius.push_back(radius[i]);
-            to.id.push_back(id[i]);
-            to.kind.push_back(kind[i]);
-            to.age.push_back(age[i]);
+        if (kind[i] != k) {
+            if (out != i) keepAt(*this, out, i);
+            ++out;
             continue;
         }
-        if (out != i) {
-            position[out] = position[i];
-            velocity[out] = velocity[i];
-            radius[out] = radius[i];
-            id[out] = id[i];
-            kind[out] = kind[i];
-            age[out] = age[i];
-        }
-        ++out;
+        to.position.push_back(position[i]);
+        to.velocity.push_back(velocity[i]);
+        to.radius.push_back(radius[i]);
+        to.id.push_back(id[i]);
+        to.kind.push_back(kind[i]);
+        to.age.push_back(age[i]);
     }
     const size_t moved = size() - out;
     if (moved == 0) return 0;
-    position.resize(out);
-    velocity.resize(out);
-    radius.resize(out);
-    id.resize(out);
-    kind.resize(out);
-    age.resize(out);
+    resizeAll(*this, out);
     buckets.clear();
     to.nextId = std::max(to.nextId, nextId);
     to.buckets.clear();
