@@ -18,6 +18,9 @@
 #include <map>
 
 using namespace spindrift;
+using openvdb::Coord;
+using openvdb::CoordBBox;
+using openvdb::Vec3f;
 using openvdb::Vec3d;
 
 namespace {
@@ -56,6 +59,33 @@ TEST(Sources, BoxSourceAddsItsAnalyticFlux)
     EXPECT_NEAR(rate, kJetFlux, 0.05 * kJetFlux) << trace;
 }
 
+TEST(Sources, JetLeavesAtTheSourceVelocityWithNoInflowAtItsBack)
+{
+    // A source's boundary faces are its own. One that set only the faces strictly inside it
+    // left its back face to the projection, which made a sink there: the air beside the back
+    // was drawn in at up to 0.47 m/s, and the jet ran at 1.046 m/s while it thinned (it
+    // delivered 97 % of its flux, 94 % with 2-cell trace sub-steps).
+    const Scene scene = parseScene(jetScene("[]", 10), ".");
+    Simulation sim(scene);
+    for (int f = 1; f <= 10; ++f) sim.advanceFrame();
+    const SimState& s = sim.state();
+    auto phi = s.surface->getConstAccessor();
+    auto vel = s.velocity->getConstAccessor();
+    // The box is cells x 2..5, y and z 6..9: from a cell behind it to four past its front, two
+    // cells beside it on every side, liquid and air.
+    double along = 0, across = 0;
+    for (auto it = CoordBBox(Coord(1, 4, 4), Coord(9, 11, 11)).begin(); it; ++it) {
+        const Coord c = *it;
+        const Vec3f u = vel.getValue(c);
+        if (phi.getValue(c) < 0 && phi.getValue(c.offsetBy(-1, 0, 0)) < 0)
+            along = std::max(along, std::abs(u[0] - 1.0));
+        across = std::max({across, double(std::abs(u[1])), double(std::abs(u[2]))});
+    }
+    // What is left is volume control's divergence, c dx a cell (c ~ 0.2 1/s here): 0.004 m/s.
+    EXPECT_LT(along, 0.01) << "across " << across;
+    EXPECT_LT(across, 0.01) << "along " << along;
+}
+
 TEST(Sinks, SinkInTheJetRemovesItsFlux)
 {
     const Scene scene = parseScene(
@@ -71,9 +101,10 @@ TEST(Sinks, SinkInTheJetRemovesItsFlux)
     // The jet's front enters the sink at 0.27 s; from frame 18 (0.6 s) the blob it pushed in is
     // gone and volume control has settled: the liquid holds steady and the sink takes the
     // source's flux Q. What it removes is booked in the volume target (which grows by Q and
-    // falls by the sink's removal). Measured: 99.7 % of Q, the liquid still gaining 1.3 % of Q.
-    // (With volume control off the 4-cell jet loses 16 % of its flux to the level set's
-    // dissipation on its 0.26 m way, and the sink gets only the rest.)
+    // falls by the sink's removal). Measured: 99.2 % of Q, the liquid still gaining 1.3 % of Q
+    // (and 99.1 % and 1.4 % with 2-cell trace sub-steps). (With volume control off the 4-cell
+    // jet loses 12 % of its flux to the level set's dissipation on its 0.26 m way, and the sink
+    // gets only the rest.)
     const double dt = 6.0 / 30.0;
     const double growth = (volume[24] - volume[18]) / dt;
     EXPECT_LT(std::abs(growth), 0.05 * kJetFlux) << "liquid growth " << growth << " m^3/s";
