@@ -15,6 +15,7 @@
 #include <openvdb/tools/Interpolation.h>
 
 #include "core/LeafStencil.h"
+#include "core/Rk2Path.h"
 
 #include <tbb/parallel_for.h>
 
@@ -117,17 +118,7 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
             switch (p.kind[i]) {
             case ParticleKind::Negative:
             case ParticleKind::Positive: {
-                // Sub-steps of at most @a maxMove, as the level set's back-trace.
-                float left = h;
-                for (int k = 0; k < 256 && left > 0.0f; ++k) {
-                    const openvdb::Vec3f v = u(x);
-                    const float moved = v.length() * left;
-                    float step = left;
-                    if (moved > maxMove && k + 1 < 256) step = left / std::ceil(moved / maxMove);
-                    const openvdb::Vec3f mid = x + 0.5f * step * v;
-                    x += step * u(mid);
-                    left = step == left ? 0.0f : left - step;
-                }
+                x = rk2Path(x, h, maxMove, u); // sub-steps as the level set's back-trace
                 break;
             }
             case ParticleKind::Spray:

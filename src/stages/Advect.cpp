@@ -10,6 +10,7 @@
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
 #include "core/MacSampler.h"
+#include "core/Rk2Path.h"
 #include "core/SolidExtension.h"
 #include "stages/Stage.h"
 #include "levelset/VolumeControl.h"
@@ -39,25 +40,13 @@ Vec3d clampToDomain(Vec3d p, const Coord& cells)
 }
 
 /// RK2 back-trace of index position @a p over @a h = dt/dx (index units per m/s), in sub-steps
-/// that each cross at most @a maxCells cells (`solver.trace_step_cells`): a single midpoint
-/// step across many cells cuts across curved streamlines, and the level set loses volume (20 %
-/// of a dam break at CFL 50). A trace shorter than that is the one RK2 step, with no extra
-/// samples. @a vel is a VelocityBlock.
-Vec3d traceBack(VelocityBlock& vel, Vec3d p, double h, const Coord& cells, double maxCells)
+/// that each cross at most @a maxCells cells (`solver.trace_step_cells`; a single midpoint
+/// step across many cells lost 20 % of a dam break at CFL 50). A trace shorter than that is the
+/// one RK2 step, with no extra samples. @a vel is a VelocityBlock.
+Vec3d traceBack(VelocityBlock& vel, const Vec3d& p, double h, const Coord& cells, double maxCells)
 {
-    constexpr int kMaxSubsteps = 256;  // a CFL-256 step still ends; the last one takes the rest
-    double left = h;
-    for (int k = 0; k < kMaxSubsteps && left != 0.0; ++k) {
-        const Vec3d v = vel.velocity(p);
-        const double cellsMoved = v.length() * std::abs(left);
-        double step = left;
-        if (cellsMoved > maxCells && k + 1 < kMaxSubsteps)
-            step = left / std::ceil(cellsMoved / maxCells);
-        const Vec3d mid = clampToDomain(p - 0.5 * step * v, cells);
-        p = clampToDomain(p - step * vel.velocity(mid), cells);
-        left = step == left ? 0.0 : left - step;
-    }
-    return p;
+    return rk2Path(p, -h, maxCells, [&](const Vec3d& x) { return vel.velocity(x); },
+                   [&](const Vec3d& x) { return clampToDomain(x, cells); });
 }
 
 /// The halo a leaf's velocity block needs for traces of up to @a cellsMoved cells (a stencil
