@@ -156,7 +156,7 @@ TEST(SceneParse, FullExampleParsesWithEveryValue)
     EXPECT_EQ(s.solver.pressureMaxIterations, 500);
     EXPECT_EQ(s.solver.preconditioner, SolverSpec::Preconditioner::IncompleteCholesky);
     EXPECT_EQ(s.solver.extrapolationCells, 0);
-    EXPECT_EQ(s.solver.traceStepCells, 1.0);
+    EXPECT_EQ(s.solver.traceStepCells, 2.0);
 
     ASSERT_EQ(s.liquid.initial.size(), 3u);
     const ShapeSpec& box = s.liquid.initial[0];
@@ -400,7 +400,7 @@ TEST(SceneRoundTrip, SceneToJsonFillsInDefaultsAndAbsolutePaths)
                             "\"velocity_advection\": \"maccormack\"", "\"maccormack_band\": 3",
                             "\"pressure_tolerance\": 1e-06", "\"pressure_max_iterations\": 2000",
                             "\"preconditioner\": \"mg\"", "\"cfl\": 3", "\"cfl\": 1", "\"extrapolation_cells\": 0",
-                            "\"trace_step_cells\": 1",
+                            "\"trace_step_cells\": 2",
                             "\"initial\": []", "\"colliders\": []", "\"coupling\": \"off\"",
                             "\"compression\": \"blosc\""}) {
         EXPECT_NE(text.find(key), std::string::npos) << key << " missing in\n" << text;

@@ -137,7 +137,7 @@ struct SolverSpec {
     int extrapolationCells = 0;      ///< 0 = automatic: ceil(cfl) + 2
     /// Cells one RK2 sub-step of a back-trace or a marker's move may cross (a step that moves
     /// farther is split evenly).
-    double traceStepCells = 1.0;
+    double traceStepCells = 2.0;
 };
 
 /// Particle level set (issue 4). Keys live under "particle_level_set".
