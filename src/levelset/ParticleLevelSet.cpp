@@ -159,7 +159,7 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     // The few escaped ones then merge their spheres serially, in particle order.
     std::vector<uint8_t> isEscaped(p.size(), 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
-        LeafCachedBoxSampler<FloatTree> phiAt(phi.tree()); // the markers are sorted by leaf
+        PhiSampler phiAt(phi.tree()); // the markers are sorted by leaf
         for (size_t i = r.begin(); i != r.end(); ++i)
             isEscaped[i] = isMarker(p.kind[i]) &&
                            -sideOf(p.kind[i]) * phiAt(xform.worldToIndex(Vec3d(p.position[i]))) >
@@ -263,7 +263,7 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
     };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
         Accessor acc(phi.tree());
-        LeafCachedBoxSampler<FloatTree> phiAt(phi.tree()); // the particles are sorted by leaf
+        PhiSampler phiAt(phi.tree()); // the particles are sorted by leaf
         std::optional<Accessor> solidAcc;
         if (rules.solid) solidAcc.emplace(rules.solid->tree());
         for (size_t i = r.begin(); i != r.end(); ++i) {
