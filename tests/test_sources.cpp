@@ -26,15 +26,17 @@ using openvdb::Vec3d;
 namespace {
 
 /// A square jet: a source box of 4 x 4 cells' cross-section (0.08 m)^2 at u = 1 m/s, no gravity;
-/// its flux is Q = 6.4e-3 m^3/s.
-std::string jetScene(const std::string& sinks, int frames)
+/// its flux is Q = 6.4e-3 m^3/s. Its sides lie on faces, or with @a offset between them.
+std::string jetScene(const std::string& sinks, int frames, double offset = 0)
 {
+    auto at = [&](double x) { return std::to_string(x + offset); };
     return R"({ "name": "jet",
       "domain": { "max": [0.64, 0.32, 0.32], "voxel_size": 0.02,
                   "boundary": { "x+": "open", "y+": "wall" } },
       "time": { "fps": 30, "frames": )" + std::to_string(frames) + R"( },
       "physics": { "gravity": [0, 0, 0] },
-      "liquid": { "sources": [ { "type": "box", "min": [0.04, 0.12, 0.12], "max": [0.12, 0.2, 0.2],
+      "liquid": { "sources": [ { "type": "box", "min": [)" + at(0.04) + "," + at(0.12) + "," +
+           at(0.12) + R"(], "max": [)" + at(0.12) + "," + at(0.2) + "," + at(0.2) + R"(],
                                  "velocity": [1, 0, 0] } ],
                   "sinks": )" + sinks + R"( } })";
 }
@@ -64,26 +66,30 @@ TEST(Sources, JetLeavesAtTheSourceVelocityWithNoInflowAtItsBack)
     // A source's boundary faces are its own. One that set only the faces strictly inside it
     // left its back face to the projection, which made a sink there: the air beside the back
     // was drawn in at up to 0.47 m/s, and the jet ran at 1.046 m/s while it thinned (it
-    // delivered 97 % of its flux, 94 % with 2-cell trace sub-steps).
-    const Scene scene = parseScene(jetScene("[]", 10), ".");
-    Simulation sim(scene);
-    for (int f = 1; f <= 10; ++f) sim.advanceFrame();
-    const SimState& s = sim.state();
-    auto phi = s.surface->getConstAccessor();
-    auto vel = s.velocity->getConstAccessor();
-    // The box is cells x 2..5, y and z 6..9: from a cell behind it to four past its front, two
-    // cells beside it on every side, liquid and air.
-    double along = 0, across = 0;
-    for (auto it = CoordBBox(Coord(1, 4, 4), Coord(9, 11, 11)).begin(); it; ++it) {
-        const Coord c = *it;
-        const Vec3f u = vel.getValue(c);
-        if (phi.getValue(c) < 0 && phi.getValue(c.offsetBy(-1, 0, 0)) < 0)
-            along = std::max(along, std::abs(u[0] - 1.0));
-        across = std::max({across, double(std::abs(u[1])), double(std::abs(u[2]))});
+    // delivered 97 % of its flux, 94 % with 2-cell trace sub-steps). Sides on faces, and 0.35
+    // cells off them (where no face lies on the surface: 0.51 m/s at the back with the faces
+    // on the surface set, but not those of the cells it fills).
+    for (const double offset : {0.0, 0.007}) {
+        const Scene scene = parseScene(jetScene("[]", 10, offset), ".");
+        Simulation sim(scene);
+        for (int f = 1; f <= 10; ++f) sim.advanceFrame();
+        const SimState& s = sim.state();
+        auto phi = s.surface->getConstAccessor();
+        auto vel = s.velocity->getConstAccessor();
+        // The box fills cells x 2..5, y and z 6..9: from a cell behind it to four past its
+        // front, two cells beside it on every side, liquid and air.
+        double along = 0, across = 0;
+        for (auto it = CoordBBox(Coord(1, 4, 4), Coord(9, 11, 11)).begin(); it; ++it) {
+            const Coord c = *it;
+            const Vec3f u = vel.getValue(c);
+            if (phi.getValue(c) < 0 && phi.getValue(c.offsetBy(-1, 0, 0)) < 0)
+                along = std::max(along, std::abs(u[0] - 1.0));
+            across = std::max({across, double(std::abs(u[1])), double(std::abs(u[2]))});
+        }
+        // What is left is volume control's divergence, c dx a cell (c ~ 0.2 1/s): 0.004 m/s.
+        EXPECT_LT(along, 0.01) << "offset " << offset << ", across " << across;
+        EXPECT_LT(across, 0.01) << "offset " << offset << ", along " << along;
     }
-    // What is left is volume control's divergence, c dx a cell (c ~ 0.2 1/s here): 0.004 m/s.
-    EXPECT_LT(along, 0.01) << "across " << across;
-    EXPECT_LT(across, 0.01) << "along " << along;
 }
 
 TEST(Sinks, SinkInTheJetRemovesItsFlux)

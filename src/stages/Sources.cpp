@@ -148,10 +148,11 @@ private:
         return q;
     }
 
-    /// Faces whose centre lies inside the source or on its surface take its velocity. The
-    /// surface's faces matter: left to the projection, the back face of a moving source became
-    /// a sink that drew the air beside it in at half the jet's speed, and the jet thinned
-    /// (97 % of its flux delivered, and 94 % with 2-cell trace sub-steps; now 100 % either way).
+    /// Every face of a cell whose centre the source fills takes its velocity (the faces inside
+    /// it and those that bound it). The bounding faces matter: left to the projection, the back
+    /// face of a moving source became a sink that drew the air beside it in at half the jet's
+    /// speed, and the jet thinned (97 % of its flux delivered, and 94 % with 2-cell trace
+    /// sub-steps; now 100 % either way, also for a box whose sides lie between faces).
     static void fillVelocity(SimState& s, const FloatGrid& shape, const Vec3& velocity)
     {
         CoordBBox box;
@@ -161,15 +162,15 @@ private:
         box.intersect(domain);
         auto phi = shape.getConstAccessor();
         auto vel = s.velocity->getAccessor();
-        const float onSurface = 1e-3f * float(s.voxelSize()); // a box's faces, up to rounding
         for (auto it = box.begin(); it; ++it) {
             const Coord c = *it;
+            const bool filled = phi.getValue(c) < 0;
             bool inside = false;
             Vec3f u = vel.getValue(c);
             for (int a = 0; a < 3; ++a) {
-                Vec3d face = c.asVec3d();
-                face[a] -= 0.5;
-                if (tools::BoxSampler::sample(phi, face) <= onSurface) {
+                Coord below = c; // face voxel c holds the face between cells c - e_a and c
+                below[a] -= 1;
+                if (filled || phi.getValue(below) < 0) {
                     u[a] = float(velocity[a]);
                     inside = true;
                 }
