@@ -7,9 +7,11 @@
 /// float rounding).
 #include "core/LeafBlock.h"
 #include "core/MacSampler.h"
+#include "levelset/Normalize.h"
 
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/SignedFloodFill.h>
 
 #include <gtest/gtest.h>
@@ -153,4 +155,73 @@ TEST(LeafCachedSamplers, FollowingMovesTheBlockOnlyAfterARunOfMisses)
     block.stencil(Coord(12, 0, 0), v);
     EXPECT_EQ(v[0][0][0], 12.0f);
     EXPECT_EQ(v[1][0][0], 13.0f);
+}
+
+/// normalizeLevelSet is LevelSetTracker::normalize() with its 19-point stencils read from a
+/// dense copy of each leaf and a 3-voxel halo: bitwise the tracker's values, active and
+/// inactive, on a level set whose |grad phi| is far from 1, whose band crosses leaf edges, the
+/// interior's tiles and the background, and has inactive voxels inside its leaves.
+TEST(LeafCachedStencils, NormalizeEqualsLevelSetTrackerBitwise)
+{
+    using openvdb::FloatGrid;
+    auto a = openvdb::tools::createLevelSetSphere<FloatGrid>(2.0f, openvdb::Vec3f(0.33f, -0.17f, 0.04f),
+                                                             0.1f, 3.0f);
+    size_t n = 0;
+    for (auto it = a->tree().beginValueOn(); it; ++it, ++n) {
+        const Vec3d x = a->indexToWorld(it.getCoord());
+        it.setValue(*it * float(1.6 + 0.5 * std::sin(3.0 * x[0]) * std::cos(2.0 * x[1])));
+        if (n % 7 == 0) it.setValueOff();
+    }
+    auto b = a->deepCopy();
+    normalizeLevelSet(*a);
+    openvdb::tools::LevelSetTracker<FloatGrid> tracker(*b);
+    tracker.normalize();
+
+    ASSERT_EQ(a->tree().leafCount(), b->tree().leafCount());
+    size_t compared = 0;
+    for (auto leaf = b->tree().cbeginLeaf(); leaf; ++leaf) {
+        const auto* mine = a->tree().probeConstLeaf(leaf->origin());
+        ASSERT_NE(mine, nullptr);
+        for (openvdb::Index i = 0; i < leaf->SIZE; ++i, ++compared) {
+            ASSERT_EQ(mine->getValue(i), leaf->getValue(i)) << leaf->offsetToGlobalCoord(i);
+            ASSERT_EQ(mine->isValueOn(i), leaf->isValueOn(i));
+        }
+    }
+    EXPECT_GT(compared, 50000u);
+    size_t insideTiles = 0; // the stencils near the interior read its tiles' values
+    auto tile = b->tree().cbeginValueOff();
+    tile.setMaxDepth(openvdb::FloatTree::ValueOffCIter::LEAF_DEPTH - 1);
+    for (; tile; ++tile) insideTiles += tile.isTileValue() && *tile < 0;
+    EXPECT_GT(insideTiles, 0u);
+    // And the PDE did its work: next to the interface |grad phi| (central differences) moves
+    // towards 1 from the distortion's 1.1-2.1.
+    auto gradientError = [](const FloatGrid& g) {
+        auto acc = g.getConstAccessor();
+        double sum = 0;
+        size_t count = 0;
+        for (auto it = g.cbeginValueOn(); it; ++it) {
+            if (std::abs(*it) > 0.1f) continue;
+            const Coord c = it.getCoord();
+            double g2 = 0;
+            for (int k = 0; k < 3; ++k) {
+                Coord lo = c, hi = c;
+                lo[k] -= 1;
+                hi[k] += 1;
+                g2 += std::pow((acc.getValue(hi) - acc.getValue(lo)) / 0.2, 2);
+            }
+            sum += std::abs(std::sqrt(g2) - 1.0);
+            ++count;
+        }
+        return sum / double(count);
+    };
+    auto distorted = openvdb::tools::createLevelSetSphere<FloatGrid>(
+        2.0f, openvdb::Vec3f(0.33f, -0.17f, 0.04f), 0.1f, 3.0f);
+    for (auto it = distorted->tree().beginValueOn(); it; ++it) {
+        const Vec3d x = distorted->indexToWorld(it.getCoord());
+        it.setValue(*it * float(1.6 + 0.5 * std::sin(3.0 * x[0]) * std::cos(2.0 * x[1])));
+    }
+    const double errorBefore = gradientError(*distorted);
+    normalizeLevelSet(*distorted);
+    EXPECT_GT(errorBefore, 0.4);
+    EXPECT_LT(gradientError(*distorted), 0.5 * errorBefore);
 }

@@ -11,6 +11,7 @@
 
 #include "core/LeafStencil.h"
 #include "core/SparseClip.h"
+#include "levelset/Normalize.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
@@ -169,7 +170,7 @@ inline void clearFalseInsideTiles(openvdb::FloatTree& tree, const openvdb::Coord
     }
 }
 
-/// Reinitialise phi to |grad phi| = 1 on its band (LevelSetTracker's PDE), trim the band back to
+/// Reinitialise phi to |grad phi| = 1 on its band (LevelSetTracker's PDE, normalizeLevelSet), trim the band back to
 /// its half width and flood the signs of the tiles inside (and, given the simulation @a domain,
 /// call the tiles beyond it outside; see outsideBeyond). Normalising comes first: a full
 /// tank's only crossing is the one clipping makes at the edge of the kept region, and
@@ -178,8 +179,8 @@ inline void clearFalseInsideTiles(openvdb::FloatTree& tree, const openvdb::Coord
 inline void reinitializeLevelSet(openvdb::FloatGrid& surface,
                                  const openvdb::CoordBBox* domain = nullptr)
 {
+    normalizeLevelSet(surface); // LevelSetTracker::normalize(), leaf-local
     openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(surface);
-    tracker.normalize();
     tracker.prune();
     openvdb::tools::signedFloodFill(surface.tree());
     // Tiles only (minLevel 1): a leaf pass would sign the ghosts from the band again.

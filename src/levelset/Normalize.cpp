@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "levelset/Normalize.h"
+
+#include "core/LeafBlock.h"
+
+#include <openvdb/math/Operators.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_for.h>
+
+#include <vector>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+namespace {
+
+using Block = LeafBlock<FloatTree>;
+
+/// The face-neighbour stencil of reach 3 (NineteenPointStencil's values) at one voxel of a
+/// loaded block: what math::ISGradientNormSqrd reads, straight from the block.
+class BlockStencil {
+public:
+    using ValueType = float;
+    BlockStencil(const Block& block, const Coord& ijk)
+        : mCentre(block.at(ijk)), mSx(std::ptrdiff_t(block.strideX())),
+          mSy(std::ptrdiff_t(block.strideY()))
+    {
+    }
+    template<int I, int J, int K>
+    const float& getValue() const
+    {
+        static_assert((I == 0) + (J == 0) + (K == 0) >= 2, "face-neighbour stencil");
+        return mCentre[I * mSx + J * mSy + K];
+    }
+    const float& getValue() const { return *mCentre; }
+
+private:
+    const float* mCentre;
+    std::ptrdiff_t mSx, mSy;
+};
+
+} // namespace
+
+void normalizeLevelSet(FloatGrid& phi, int iterations)
+{
+    using LeafT = FloatTree::LeafNodeType;
+    constexpr int kReach = 3; // WENO5's one-sided stencils
+    // LevelSetTracker's Normalizer with TVD_RK1: the same constants and operation order.
+    const float dx = float(phi.voxelSize()[0]);
+    const float dt = dx * 0.3f, invDx = 1.0f / dx;
+    tree::LeafManager<FloatTree> leaves(phi.tree());
+    std::vector<float> next(leaves.leafCount() * LeafT::SIZE);
+    for (int n = 0; n < iterations; ++n) {
+        // Every leaf reads the previous iteration's values, so the new ones wait in `next`.
+        tbb::parallel_for(leaves.leafRange(), [&](const tree::LeafManager<FloatTree>::LeafRange& r) {
+            Block block(phi.tree(), kReach);
+            for (auto leaf = r.begin(); leaf; ++leaf) {
+                block.load(leaf->origin());
+                float* out = &next[leaf.pos() * LeafT::SIZE];
+                for (auto it = leaf->cbeginValueOn(); it; ++it) {
+                    const BlockStencil stencil(block, it.getCoord());
+                    const float normSqGradPhi =
+                        math::ISGradientNormSqrd<math::HJWENO5_BIAS>::result(stencil);
+                    const float phi0 = stencil.getValue();
+                    float v = phi0 / (math::Sqrt(math::Pow2(phi0) + normSqGradPhi) +
+                                      math::Tolerance<float>::value());
+                    v = phi0 - dt * v * (math::Sqrt(normSqGradPhi) * invDx - 1.0f);
+                    out[it.pos()] = v;
+                }
+            }
+        });
+        leaves.foreach([&](LeafT& leaf, size_t i) {
+            const float* in = &next[i * LeafT::SIZE];
+            float* data = leaf.buffer().data();
+            for (auto it = leaf.cbeginValueOn(); it; ++it) data[it.pos()] = in[it.pos()];
+        });
+    }
+}
+
+} // namespace spindrift
