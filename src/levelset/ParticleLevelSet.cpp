@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <limits>
 #include <mutex>
 #include <cmath>
 #include <optional>
@@ -71,18 +72,37 @@ uint64_t hashCell(const Coord& c, uint64_t seed)
     return h ^ (h >> 31);
 }
 
-/// Markers per cell (index-space cell containing each marker).
-/// Markers per cell, for the cells inside @a box only.
-std::unordered_map<Coord, int> markerCounts(const ParticleSet& p, const math::Transform& xform,
-                                            const CoordBBox& box)
+/// Markers per cell for the cells of @a topology's leaves inside @a box, counted in parallel
+/// into a tree of that topology (a cell of no leaf reads 0). @a counts(i) says whether particle
+/// i counts. Markers whose cell lies in no leaf are appended to @a unplaced if it is given.
+template<typename Counts>
+Int32Tree::Ptr markerCounts(const FloatTree& topology, const ParticleSet& p,
+                            const math::Transform& xform, const CoordBBox& box,
+                            const Counts& counts, std::vector<size_t>* unplaced = nullptr)
 {
-    std::unordered_map<Coord, int> counts;
-    for (size_t i = 0; i < p.size(); ++i) {
-        if (!isMarker(p.kind[i])) continue;
-        const Coord c = xform.worldToIndexCellCentered(p.position[i]);
-        if (box.isInside(c)) ++counts[c];
-    }
-    return counts;
+    auto grid = std::make_shared<Int32Tree>(topology, 0, TopologyCopy());
+    std::mutex unplacedMutex;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
+        tree::ValueAccessor<Int32Tree> acc(*grid);
+        std::vector<size_t> lost;
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            if (!counts(i)) continue;
+            const Coord c = xform.worldToIndexCellCentered(p.position[i]);
+            if (!box.isInside(c)) continue;
+            if (auto* leaf = acc.probeLeaf(c)) {
+                // Integer sums: the same counts whatever the thread schedule.
+                __atomic_fetch_add(&leaf->buffer().data()[Int32Tree::LeafNodeType::coordToOffset(c)],
+                                   1, __ATOMIC_RELAXED);
+            } else if (unplaced) {
+                lost.push_back(i);
+            }
+        }
+        if (!lost.empty()) {
+            std::lock_guard<std::mutex> lock(unplacedMutex);
+            unplaced->insert(unplaced->end(), lost.begin(), lost.end());
+        }
+    });
+    return grid;
 }
 
 } // namespace
@@ -94,7 +114,8 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
     const double dx = xform.voxelSize()[0];
     const float band = float(s.bandCells * dx), rMin = float(s.radiusMin * dx),
                 rMax = float(s.radiusMax * dx);
-    const auto counts = markerCounts(particles, xform, cells);
+    const Int32Tree::Ptr counts = markerCounts(
+        phi.tree(), particles, xform, cells, [&](size_t i) { return isMarker(particles.kind[i]); });
 
     tree::LeafManager<const FloatTree> leaves(phi.tree());
     std::vector<ParticleSet> perLeaf(leaves.leafCount());
@@ -104,13 +125,13 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
         std::optional<Accessor> solidAcc;
         if (solid) solidAcc.emplace(solid->tree());
         ParticleSet& out = perLeaf[n];
+        const Int32Tree::LeafNodeType* countLeaf = counts->probeConstLeaf(leaf.origin());
         for (auto it = leaf.cbeginValueOn(); it; ++it) {
             if (std::abs(*it) > band + 0.5f * float(dx) * 1.733f) continue; // cell misses band
             const Coord c = it.getCoord();
             if (!cells.isInside(c)) continue;  // ghost cells beyond the domain get none
             if (solidAcc && solidAcc->getValue(c) < 0) continue; // nor do collider cells
-            auto found = counts.find(c);
-            const int have = found == counts.end() ? 0 : found->second;
+            const int have = countLeaf ? countLeaf->getValue(it.pos()) : 0;
             if (have >= s.particlesPerCell) continue;
             std::mt19937_64 rng(hashCell(c, seed));
             std::uniform_real_distribution<float> unit(-0.5f, 0.5f), goal01(0.0f, 1.0f);
@@ -143,10 +164,11 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
         }
     });
     // Ids in leaf order: the same seeding whatever the thread schedule.
-    for (ParticleSet& leafSet : perLeaf)
-        for (size_t i = 0; i < leafSet.size(); ++i)
-            particles.add(leafSet.position[i], leafSet.velocity[i], leafSet.radius[i],
-                          leafSet.kind[i]);
+    for (ParticleSet& leafSet : perLeaf) {
+        if (leafSet.size() == 0) continue;
+        for (int64_t& id : leafSet.id) id = particles.nextId++;
+        particles.append(leafSet);
+    }
 }
 
 size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const FloatGrid* solid)
@@ -372,22 +394,40 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
             if (depth[i] > far) keep[i] = 0;
         }
     });
-    if (surplus) {
-        // Over-full cells lose their deepest markers (largest s phi - r) first; ties (s phi = r
-        // is common: radii are set from phi) go by id, so the choice never depends on the
-        // markers' storage order.
-        std::unordered_map<Coord, std::vector<size_t>> cells;
-        for (size_t i = 0; i < p.size(); ++i)
-            if (keep[i] && isMarker(p.kind[i]) && depth[i] >= 0)
-                cells[xform.worldToIndexCellCentered(p.position[i])].push_back(i);
-        for (auto& [c, list] : cells) {
-            if (int(list.size()) <= s.particlesPerCell) continue;
-            std::sort(list.begin(), list.end(), [&](size_t a, size_t b) {
-                const float ka = depth[a] - p.radius[a], kb = depth[b] - p.radius[b];
-                return ka > kb || (ka == kb && p.id[a] < p.id[b]);
-            });
-            for (size_t k = 0; k < list.size() - size_t(s.particlesPerCell); ++k) keep[list[k]] = 0;
-        }
+    // Over-full cells lose their deepest markers (largest s phi - r) first; ties (s phi = r is
+    // common: radii are set from phi) go by id, so the choice never depends on the markers'
+    // storage order. Counted in parallel; only the markers of over-full cells (and the rare
+    // ones in no leaf of phi) are grouped by cell.
+    auto eligible = [&](size_t i) { return keep[i] && isMarker(p.kind[i]) && depth[i] >= 0; };
+    std::vector<size_t> unplaced;
+    const CoordBBox everywhere(Coord(std::numeric_limits<Int32>::min()),
+                               Coord(std::numeric_limits<Int32>::max()));
+    const Int32Tree::Ptr counts =
+        markerCounts(phi.tree(), p, xform, everywhere, eligible, &unplaced);
+    std::vector<std::vector<size_t>> crowdedPerChunk;
+    std::mutex chunkMutex;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
+        tree::ValueAccessor<const Int32Tree> acc(*counts);
+        std::vector<size_t> crowded;
+        for (size_t i = r.begin(); i != r.end(); ++i)
+            if (eligible(i) &&
+                acc.getValue(xform.worldToIndexCellCentered(p.position[i])) > s.particlesPerCell)
+                crowded.push_back(i);
+        if (crowded.empty()) return;
+        std::lock_guard<std::mutex> lock(chunkMutex);
+        crowdedPerChunk.push_back(std::move(crowded));
+    });
+    std::unordered_map<Coord, std::vector<size_t>> cells;
+    for (const auto& chunk : crowdedPerChunk)
+        for (size_t i : chunk) cells[xform.worldToIndexCellCentered(p.position[i])].push_back(i);
+    for (size_t i : unplaced) cells[xform.worldToIndexCellCentered(p.position[i])].push_back(i);
+    for (auto& [c, list] : cells) {
+        if (int(list.size()) <= s.particlesPerCell) continue;
+        std::sort(list.begin(), list.end(), [&](size_t a, size_t b) {
+            const float ka = depth[a] - p.radius[a], kb = depth[b] - p.radius[b];
+            return ka > kb || (ka == kb && p.id[a] < p.id[b]);
+        });
+        for (size_t k = 0; k < list.size() - size_t(s.particlesPerCell); ++k) keep[list[k]] = 0;
     }
     p.compact(keep);
 }

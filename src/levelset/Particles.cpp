@@ -58,8 +58,10 @@ void resizeAll(ParticleSet& p, size_t n)
 
 void ParticleSet::compact(const std::vector<uint8_t>& keep)
 {
+    // Particles before the first deleted one stay where they are.
     size_t out = 0;
-    for (size_t i = 0; i < size(); ++i)
+    while (out < size() && keep[out]) ++out;
+    for (size_t i = out; i < size(); ++i)
         if (keep[i]) keepAt(*this, out++, i);
     resizeAll(*this, out);
     buckets.clear();
