@@ -133,9 +133,20 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
         }
     });
     // The distinct leaves, in (x, y, z) order, from the heads of runs of equal leaves.
+    // At most 16 chunks of at least 64k particles: the per-chunk histograms below cost
+    // chunks x leaves.
+    const size_t chunks = std::clamp<size_t>(n >> 16, 1, 16);
+    const size_t kChunk = (n + chunks - 1) / chunks;
+    std::vector<std::vector<Coord>> chunkHeads(chunks);
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
+            if (i == 0 || leaf[i] != leaf[i - 1]) chunkHeads[c].push_back(leaf[i]);
+        std::sort(chunkHeads[c].begin(), chunkHeads[c].end());
+        chunkHeads[c].erase(std::unique(chunkHeads[c].begin(), chunkHeads[c].end()),
+                            chunkHeads[c].end());
+    });
     std::vector<Coord> heads;
-    for (size_t i = 0; i < n; ++i)
-        if (i == 0 || leaf[i] != leaf[i - 1]) heads.push_back(leaf[i]);
+    for (const auto& h : chunkHeads) heads.insert(heads.end(), h.begin(), h.end());
     std::sort(heads.begin(), heads.end());
     heads.erase(std::unique(heads.begin(), heads.end()), heads.end());
     std::vector<uint32_t> slot(n);
@@ -147,14 +158,29 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
             slot[i] = uint32_t(k);
         }
     });
-    std::vector<size_t> start(heads.size() + 1, 0);
-    for (size_t i = 0; i < n; ++i) ++start[slot[i] + 1];
-    std::partial_sum(start.begin(), start.end(), start.begin());
-    std::vector<size_t> order(n);
-    {
-        std::vector<size_t> next(start.begin(), start.end() - 1);
-        for (size_t i = 0; i < n; ++i) order[next[slot[i]]++] = i;
+    // A stable counting sort by slot: per chunk histograms, then each chunk's place in each
+    // leaf's range follows the chunks' order, so the result is the serial one.
+    const size_t leaves = heads.size();
+    std::vector<size_t> place(chunks * leaves, 0);
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        size_t* count = &place[c * leaves];
+        for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i) ++count[slot[i]];
+    });
+    std::vector<size_t> start(leaves + 1, 0);
+    for (size_t b = 0, sum = 0; b < leaves; ++b) {
+        start[b] = sum;
+        for (size_t c = 0; c < chunks; ++c) {
+            const size_t count = place[c * leaves + b];
+            place[c * leaves + b] = sum;
+            sum += count;
+        }
+        start[b + 1] = sum;
     }
+    std::vector<size_t> order(n);
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        size_t* next = &place[c * leaves];
+        for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i) order[next[slot[i]]++] = i;
+    });
     // A leaf's particles arrive as a few runs already in id order (those that stayed, and
     // those from each neighbour it gained): merge the runs, rather than sort them afresh.
     tbb::parallel_for(tbb::blocked_range<size_t>(0, heads.size(), 16), [&](const auto& r) {
