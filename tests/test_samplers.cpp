@@ -7,11 +7,13 @@
 /// float rounding).
 #include "core/LeafBlock.h"
 #include "core/MacSampler.h"
+#include "core/Fields.h"
 #include "levelset/Normalize.h"
 
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/LevelSetTracker.h>
+#include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/SignedFloodFill.h>
 
 #include <gtest/gtest.h>
@@ -224,4 +226,38 @@ TEST(LeafCachedStencils, NormalizeEqualsLevelSetTrackerBitwise)
     normalizeLevelSet(*distorted);
     EXPECT_GT(errorBefore, 0.4);
     EXPECT_LT(gradientError(*distorted), 0.5 * errorBefore);
+}
+
+/// levelSetInterior builds OpenVDB's sdfInteriorMask from the level set's own nodes: the same
+/// voxels, tiles voxelized, at the surface's iso and below it (the projection's -theta_min
+/// cells), for a level set with inside tiles at two tree levels, leaf edges and inactive
+/// band voxels.
+TEST(LeafCachedStencils, LevelSetInteriorEqualsOpenVdbsInteriorMaskVoxelForVoxel)
+{
+    using openvdb::BoolTree;
+    using openvdb::FloatGrid;
+    auto phi = openvdb::tools::createLevelSetSphere<FloatGrid>(
+        4.0f, openvdb::Vec3f(0.33f, -0.17f, 0.04f), 0.1f, 3.0f);
+    // An inside tile of a whole 128^3 node beside it (as a deep sea's interior is).
+    phi->tree().addTile(2, Coord(1024, 0, 0), -0.3f, false);
+    size_t n = 0;
+    for (auto it = phi->tree().beginValueOn(); it; ++it)
+        if (++n % 5 == 0) it.setValueOff();
+    size_t bigTiles = 0;
+    auto tile = phi->tree().cbeginValueOff();
+    tile.setMaxDepth(openvdb::FloatTree::ValueOffCIter::LEAF_DEPTH - 2);
+    for (; tile; ++tile) bigTiles += tile.isTileValue() && *tile < 0;
+    ASSERT_GT(bigTiles, 0u);
+    for (const float iso : {0.0f, -0.03f, 0.05f}) {
+        BoolTree::Ptr mine = levelSetInterior(phi->tree(), iso);
+        BoolTree::Ptr theirs = openvdb::tools::sdfInteriorMask(phi->tree(), iso);
+        EXPECT_EQ(mine->activeVoxelCount(), theirs->activeVoxelCount()) << iso;
+        mine->voxelizeActiveTiles();
+        theirs->voxelizeActiveTiles();
+        BoolTree onlyMine(*mine), onlyTheirs(*theirs);
+        onlyMine.topologyDifference(*theirs);
+        onlyTheirs.topologyDifference(*mine);
+        EXPECT_EQ(onlyMine.activeVoxelCount(), 0u) << iso;
+        EXPECT_EQ(onlyTheirs.activeVoxelCount(), 0u) << iso;
+    }
 }

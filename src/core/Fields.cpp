@@ -31,12 +31,40 @@ Vec3fGrid::Ptr makeVelocityGrid(const math::Transform& xform)
     return v;
 }
 
+BoolTree::Ptr levelSetInterior(const FloatTree& tree, float iso)
+{
+    // As sdfInteriorMask: an iso at or above the background would be everywhere.
+    iso = std::min(iso, tree.background() - math::Tolerance<float>::value());
+    auto mask = std::make_shared<BoolTree>(false);
+    auto tile = tree.cbeginValueAll();
+    tile.setMaxDepth(FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+    for (; tile; ++tile)
+        if (tile.isTileValue() && *tile < iso)
+            mask->addTile(Index(FloatTree::RootNodeType::LEVEL - tile.getDepth()), tile.getCoord(),
+                          true, true);
+    tree::LeafManager<const FloatTree> leaves(tree);
+    std::vector<std::unique_ptr<BoolTree::LeafNodeType>> inside(leaves.leafCount());
+    leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t n) {
+        const float* v = leaf.buffer().data();
+        std::unique_ptr<BoolTree::LeafNodeType> out;
+        for (Index i = 0; i < FloatTree::LeafNodeType::SIZE; ++i) {
+            if (!(v[i] < iso)) continue;
+            if (!out) out = std::make_unique<BoolTree::LeafNodeType>(leaf.origin(), false);
+            out->setValueOn(i, true);
+        }
+        inside[n] = std::move(out);
+    });
+    for (auto& leaf : inside)
+        if (leaf) mask->addLeaf(leaf.release());
+    return mask;
+}
+
 namespace {
 
 /// Domain cells inside the liquid; deep interior as tiles.
 BoolTree::Ptr interiorMask(const FloatGrid& surface, const Coord& cells, float iso)
 {
-    BoolTree::Ptr mask = tools::sdfInteriorMask(surface.tree(), iso);
+    BoolTree::Ptr mask = levelSetInterior(surface.tree(), iso);
     clipSparse(*mask, CoordBBox(Coord(0), cells - Coord(1)));  // liquid exists only in the domain
     return mask;
 }
@@ -168,7 +196,7 @@ double liquidVolume(const SimState& s)
     double nearSum = 0;
     if (s.collider) {
         const FloatTree& solidTree = s.collider->tree();
-        solid = tools::sdfInteriorMask(solidTree, 0.0f);
+        solid = levelSetInterior(solidTree, 0.0f);
         nearSolid = std::make_shared<BoolTree>(false);
         tree::LeafManager<const FloatTree> solidLeaves(solidTree);
         std::vector<BoolTree::LeafNodeType*> nearLeaves(solidLeaves.leafCount(), nullptr);

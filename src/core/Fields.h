@@ -15,6 +15,12 @@ constexpr float kLevelSetHalfWidth = 4.0f;
 /// An empty MAC velocity grid (GRID_STAGGERED, contravariant) in @a xform.
 openvdb::Vec3fGrid::Ptr makeVelocityGrid(const openvdb::math::Transform& xform);
 
+/// tools::sdfInteriorMask(tree, iso) for a level set: every voxel of its leaves below @a iso
+/// (active or not) and every tile below it, built from the level set's own nodes in parallel.
+/// OpenVDB's tests each tile slot of the mask's nodes through an accessor, serially at the top:
+/// 6 ms a call on a 64^3 dam break, called a few times each substep.
+openvdb::BoolTree::Ptr levelSetInterior(const openvdb::FloatTree& tree, float iso);
+
 /// Domain cells whose centre is inside the liquid (phi < @a iso), interior tiles voxelized.
 openvdb::BoolTree::Ptr liquidCells(const openvdb::FloatGrid& surface, const openvdb::Coord& cells,
                                    float iso = 0.0f);

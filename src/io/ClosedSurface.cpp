@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "io/ClosedSurface.h"
+#include "core/Fields.h"
 #include "core/SparseClip.h"
 
 #include <spindrift/Shapes.h>
@@ -80,7 +81,7 @@ FloatGrid::Ptr closedSurface(const SimState& s)
 
     // 1. The voxels the clipped band needs beyond the solver's: the liquid's inside next to the
     //    domain's sides (grown out through them) and inside the colliders' bands.
-    BoolTree::Ptr inside = tools::sdfInteriorMask(s.surface->tree(), 0.0f);
+    BoolTree::Ptr inside = levelSetInterior(s.surface->tree(), 0.0f);
     BoolTree::Ptr contact = sideContact(*inside, s.cells, width);
     contact->voxelizeActiveTiles();
     tools::dilateActiveValues(*contact, width, tools::NN_FACE, tools::IGNORE_TILES);
