@@ -80,6 +80,15 @@ public:
         return true;
     }
 
+    /// True if voxel @a c lies in the block.
+    bool holdsVoxel(const openvdb::Coord& c) const
+    {
+        if (!mLoaded) return false;
+        for (int d = 0; d < 3; ++d)
+            if (c[d] < mOrigin[d] || c[d] >= mOrigin[d] + mSide) return false;
+        return true;
+    }
+
     /// For samples in leaf order: true if the stencil from @a c is in the block, after moving
     /// the block to @a c's leaf once kReloadAfter samples in a row have missed it. One miss is
     /// a stencil across the halo's edge, cheaper served by the tree; a run of them means the
@@ -145,6 +154,12 @@ public:
         ValueT v[2][2][2];
         mBlock.stencil(c, v);
         return openvdb::tools::BoxSampler::trilinearInterpolation(v, ijk - c.asVec3d());
+    }
+
+    /// The tree's value at voxel @a c: from the block where the samples left it, else the tree.
+    ValueT value(const openvdb::Coord& c)
+    {
+        return mBlock.holdsVoxel(c) ? *mBlock.at(c) : mBlock.accessor().getValue(c);
     }
 
 private:

@@ -230,16 +230,16 @@ struct SettleRules {
 };
 
 /// True if a positive marker's sphere covers the centre of a cell where phi is a local maximum.
-bool coversLocalMaximum(Accessor& acc, const Vec3d& ijk, float radius, double dx)
+bool coversLocalMaximum(PhiSampler& phiAt, const Vec3d& ijk, float radius, double dx)
 {
     const float tolerance = float(1e-3 * dx);
     auto isLocalMax = [&](const Coord& c) {
-        const float v = acc.getValue(c);
+        const float v = phiAt.value(c);
         for (int a = 0; a < 3; ++a)
             for (int s = -1; s <= 1; s += 2) {
                 Coord n = c;
                 n[a] += s;
-                if (acc.getValue(n) > v + tolerance) return false;
+                if (phiAt.value(n) > v + tolerance) return false;
             }
         return true;
     };
@@ -284,7 +284,6 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
         list.push_back({p.id[i], p.position[i], p.velocity[i]});
     };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
-        Accessor acc(phi.tree());
         PhiSampler phiAt(phi.tree()); // the particles are sorted by leaf
         std::optional<Accessor> solidAcc;
         if (rules.solid) solidAcc.emplace(rules.solid->tree());
@@ -294,7 +293,7 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
             const float side = sideOf(p.kind[i]);
             if (rules.radii && isMarker(p.kind[i])) p.radius[i] = std::clamp(side * d, rMin, rMax);
             if (rules.localMaxima && p.kind[i] == ParticleKind::Positive &&
-                coversLocalMaximum(acc, ijk, p.radius[i], dx)) {
+                coversLocalMaximum(phiAt, ijk, p.radius[i], dx)) {
                 keep[i] = 0;
                 continue; // deleted before removal sees it
             }
