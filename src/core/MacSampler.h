@@ -7,6 +7,7 @@
 
 #include "core/LeafBlock.h"
 #include "core/LeafStencil.h"
+#include "core/WorldToIndex.h"
 
 #include <algorithm>
 #include <type_traits>
@@ -140,18 +141,20 @@ private:
 class LeafCachedMacSampler {
 public:
     explicit LeafCachedMacSampler(const openvdb::Vec3fGrid& mac)
-        : mBlock(mac.tree(), 2), mXform(&mac.transform())
+        : mBlock(mac.tree(), 2), mToIndex(mac.transform())
     {
     }
     openvdb::Vec3f operator()(const openvdb::Vec3f& world)
     {
-        const openvdb::Vec3d p = mXform->worldToIndex(openvdb::Vec3d(world));
+        const openvdb::Vec3d p = mToIndex(openvdb::Vec3d(world));
+        // Component a's stencil starts at floor(p + 0.5 e_a): floor(p) but along a.
+        const openvdb::Coord lo = floorCoord(p);
         openvdb::Vec3f out;
         for (int a = 0; a < 3; ++a) {
             openvdb::Vec3d q = p;
             q[a] += 0.5;
-            const openvdb::Coord c(int(std::floor(q[0])), int(std::floor(q[1])),
-                                   int(std::floor(q[2])));
+            openvdb::Coord c = lo;
+            c[a] = int(std::floor(q[a]));
             if (!mBlock.follow(c)) {
                 out[a] = sampleComponent(mBlock.accessor(), a, p);
                 continue;
@@ -163,7 +166,7 @@ public:
 
 private:
     VelocityBlock mBlock;
-    const openvdb::math::Transform* mXform;
+    WorldToIndex mToIndex;
 };
 
 } // namespace spindrift

@@ -2,6 +2,7 @@
 #include "levelset/ParticleLevelSet.h"
 
 #include "core/LeafBlock.h"
+#include "core/WorldToIndex.h"
 #include "levelset/LevelSetAdvect.h"
 
 #include <openvdb/tools/LevelSetTracker.h>
@@ -42,15 +43,15 @@ float sampleWorld(Accessor& acc, const math::Transform& xform, const Vec3f& x)
 
 /// phi at world x from samples near one leaf (markers sorted by leaf, seeds of one leaf).
 using PhiSampler = LeafCachedBoxSampler<FloatTree>;
-float sampleWorld(PhiSampler& phiAt, const math::Transform& xform, const Vec3f& x)
+float sampleWorld(PhiSampler& phiAt, const WorldToIndex& toIndex, const Vec3f& x)
 {
-    return phiAt(xform.worldToIndex(Vec3d(x)));
+    return phiAt(toIndex(Vec3d(x)));
 }
 
 /// Unit normal of phi at world x (central differences of the trilinear field).
-Vec3f normalAt(PhiSampler& phiAt, const math::Transform& xform, const Vec3f& x)
+Vec3f normalAt(PhiSampler& phiAt, const WorldToIndex& toIndex, const Vec3f& x)
 {
-    const Vec3d p = xform.worldToIndex(Vec3d(x));
+    const Vec3d p = toIndex(Vec3d(x));
     Vec3d g;
     for (int a = 0; a < 3; ++a) {
         Vec3d lo = p, hi = p;
@@ -82,12 +83,13 @@ Int32Tree::Ptr markerCounts(const FloatTree& topology, const ParticleSet& p,
 {
     auto grid = std::make_shared<Int32Tree>(topology, 0, TopologyCopy());
     std::mutex unplacedMutex;
+    const WorldToIndex toIndex(xform);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
         tree::ValueAccessor<Int32Tree> acc(*grid);
         std::vector<size_t> lost;
         for (size_t i = r.begin(); i != r.end(); ++i) {
             if (!counts(i)) continue;
-            const Coord c = xform.worldToIndexCellCentered(p.position[i]);
+            const Coord c = toIndex.cell(p.position[i]);
             if (!box.isInside(c)) continue;
             if (auto* leaf = acc.probeLeaf(c)) {
                 // Integer sums: the same counts whatever the thread schedule.
@@ -111,6 +113,7 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
                  const PlsSettings& s, uint64_t seed, const FloatGrid* solid)
 {
     const math::Transform& xform = phi.transform();
+    const WorldToIndex toIndex(xform);
     const double dx = xform.voxelSize()[0];
     const float band = float(s.bandCells * dx), rMin = float(s.radiusMin * dx),
                 rMax = float(s.radiusMax * dx);
@@ -140,14 +143,14 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
                                   have + added < s.particlesPerCell; ++attempt) {
                 Vec3f x(xform.indexToWorld(c.asVec3d() +
                                            Vec3d(unit(rng), unit(rng), unit(rng))));
-                float d = sampleWorld(phiAt, xform, x);
+                float d = sampleWorld(phiAt, toIndex, x);
                 const float side = d < 0 ? -1.0f : 1.0f;
                 const float target = side * (rMin + goal01(rng) * (band - rMin));
                 // Attraction: step along the normal towards the target distance.
                 float lambda = 1.0f;
                 for (int k = 0; k < 15 && std::abs(d - target) > 0.01f * float(dx); ++k) {
-                    const Vec3f next = x + lambda * (target - d) * normalAt(phiAt, xform, x);
-                    const float dn = sampleWorld(phiAt, xform, next);
+                    const Vec3f next = x + lambda * (target - d) * normalAt(phiAt, toIndex, x);
+                    const float dn = sampleWorld(phiAt, toIndex, next);
                     if (side * dn < 0 || side * dn > band) {
                         lambda *= 0.5f;
                         continue;
@@ -176,6 +179,7 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     std::optional<Accessor> solidAcc;
     if (solid) solidAcc.emplace(solid->tree());
     const math::Transform& xform = phi.transform();
+    const WorldToIndex toIndex(xform);
     // phi+ and phi- per touched cell, starting from phi.
     // Finding the escaped markers is the costly part (one phi sample per marker): in parallel.
     // The few escaped ones then merge their spheres serially, in particle order.
@@ -184,7 +188,7 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
         PhiSampler phiAt(phi.tree()); // the markers are sorted by leaf
         for (size_t i = r.begin(); i != r.end(); ++i)
             isEscaped[i] = isMarker(p.kind[i]) &&
-                           -sideOf(p.kind[i]) * phiAt(xform.worldToIndex(Vec3d(p.position[i]))) >
+                           -sideOf(p.kind[i]) * phiAt(toIndex(Vec3d(p.position[i]))) >
                                p.radius[i];
     });
     std::unordered_map<Coord, std::pair<float, float>> touched;
@@ -272,6 +276,7 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
                     const std::function<Vec3f(const Vec3f&)>* sampleVelocity, RemovalLog* log)
 {
     const math::Transform& xform = phi.transform();
+    const WorldToIndex toIndex(xform);
     const double dx = xform.voxelSize()[0];
     const float rMin = float(s.radiusMin * dx), rMax = float(s.radiusMax * dx);
     const float far = float((s.bandCells + 1) * dx);
@@ -288,7 +293,7 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
         std::optional<Accessor> solidAcc;
         if (rules.solid) solidAcc.emplace(rules.solid->tree());
         for (size_t i = r.begin(); i != r.end(); ++i) {
-            const Vec3d ijk = xform.worldToIndex(Vec3d(p.position[i]));
+            const Vec3d ijk = toIndex(Vec3d(p.position[i]));
             const float d = phiAt(ijk);
             const float side = sideOf(p.kind[i]);
             if (rules.radii && isMarker(p.kind[i])) p.radius[i] = std::clamp(side * d, rMin, rMax);
@@ -380,6 +385,7 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
         return;
     }
     const math::Transform& xform = phi.transform();
+    const WorldToIndex toIndex(xform);
     const double dx = xform.voxelSize()[0];
     const float far = float((s.bandCells + 1) * dx);
     std::vector<uint8_t> keep(p.size(), 1);
@@ -388,7 +394,7 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
         PhiSampler phiAt(phi.tree()); // the markers are sorted by leaf
         for (size_t i = r.begin(); i != r.end(); ++i) {
             if (!isMarker(p.kind[i])) continue;
-            depth[i] = sideOf(p.kind[i]) * sampleWorld(phiAt, xform, p.position[i]);
+            depth[i] = sideOf(p.kind[i]) * sampleWorld(phiAt, toIndex, p.position[i]);
             // Escaped markers are kept: they are the correction's evidence.
             if (depth[i] > far) keep[i] = 0;
         }
@@ -410,7 +416,7 @@ void deleteFarAndSurplus(const FloatGrid& phi, ParticleSet& p, const PlsSettings
         std::vector<size_t> crowded;
         for (size_t i = r.begin(); i != r.end(); ++i)
             if (eligible(i) &&
-                acc.getValue(xform.worldToIndexCellCentered(p.position[i])) > s.particlesPerCell)
+                acc.getValue(toIndex.cell(p.position[i])) > s.particlesPerCell)
                 crowded.push_back(i);
         if (crowded.empty()) return;
         std::lock_guard<std::mutex> lock(chunkMutex);

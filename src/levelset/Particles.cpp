@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <spindrift/Particles.h>
 
+#include "core/WorldToIndex.h"
+
 #include <tbb/parallel_for.h>
 #include <tbb/blocked_range.h>
 
@@ -126,9 +128,10 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
     if (n == 0) return;
     const Int32 mask = ~Int32(FloatTree::LeafNodeType::DIM - 1);
     std::vector<Coord> leaf(n);
+    const WorldToIndex toIndex(xform);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
         for (size_t i = r.begin(); i != r.end(); ++i) {
-            const Coord c = xform.worldToIndexCellCentered(position[i]);
+            const Coord c = toIndex.cell(position[i]);
             leaf[i] = Coord(c.x() & mask, c.y() & mask, c.z() & mask);
         }
     });
