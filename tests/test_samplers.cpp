@@ -8,6 +8,7 @@
 #include "core/LeafBlock.h"
 #include "core/MacSampler.h"
 #include "core/Fields.h"
+#include "levelset/LevelSetAdvect.h"
 #include "levelset/Normalize.h"
 
 #include <openvdb/tools/Interpolation.h>
@@ -70,6 +71,53 @@ TEST(LeafCachedSamplers, PhiEqualsOpenVdbsBoxSamplerBitwiseInBlocksTilesAndBackg
             if (expected < 0) ++inside;
         }
         EXPECT_GT(inside, n / 10) << "the points sample both sides";
+    }
+}
+
+/// The level set's advection samples (monotone triquadratic, sampleLevelSet) read from a
+/// dense block around each leaf with a halo, as the advect stage does, and fall back to the
+/// tree where the 27 values leave it: bitwise the tree's samples, in blocks, across their
+/// edges, in tiles and in the background.
+TEST(LeafCachedSamplers, LevelSetFromALeafBlockEqualsTheTreeSampleBitwise)
+{
+    auto phi = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(40.0f, openvdb::Vec3f(0.0f),
+                                                                       1.0f, 3.0f);
+    openvdb::tools::signedFloodFill(phi->tree());
+    auto acc = phi->getConstAccessor();
+    for (int halo : {2, 5}) {
+        LeafBlock<openvdb::FloatTree> block(phi->tree(), halo);
+        size_t n = 0;
+        for (const Vec3d& p : pointsByLeaf(phi->tree(), 0.5 + halo, 30, 11u)) {
+            const Coord leaf = LeafBlock<openvdb::FloatTree>::leafOf(floorCoord(p));
+            if (n++ % 30 == 0) block.load(leaf); // a block per leaf, as the stage loads them
+            ASSERT_EQ(sampleLevelSet(block, p), sampleLevelSet(acc, p)) << "at " << p;
+        }
+        EXPECT_GT(n, 1000u);
+    }
+}
+
+/// VelocityBlock::velocity shares the three staggered stencils' floors: bitwise the three
+/// component samples it stands for, inside the block and beyond its halo.
+TEST(LeafCachedSamplers, BlockVelocityEqualsItsThreeComponentSamplesBitwise)
+{
+    openvdb::Vec3fGrid mac(openvdb::Vec3f(0.0f));
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> value(-2.0f, 2.0f);
+    auto w = mac.getAccessor();
+    for (int i = -8; i < 16; ++i)
+        for (int j = -8; j < 16; ++j)
+            for (int k = -8; k < 16; ++k) {
+                const float x = value(rng), y = value(rng), z = value(rng);
+                w.setValue(Coord(i, j, k), openvdb::Vec3f(x, y, z));
+            }
+    VelocityBlock block(mac.tree(), 2);
+    block.load(Coord(0));
+    auto acc = mac.getConstAccessor();
+    std::uniform_real_distribution<double> around(-5.0, 13.0);
+    for (int n = 0; n < 5000; ++n) {
+        const Vec3d p(around(rng), around(rng), around(rng));
+        const Vec3d v = block.velocity(p);
+        for (int a = 0; a < 3; ++a) ASSERT_EQ(float(v[a]), sampleComponent(acc, a, p)) << p;
     }
 }
 
@@ -166,8 +214,8 @@ TEST(LeafCachedSamplers, FollowingMovesTheBlockOnlyAfterARunOfMisses)
 TEST(LeafCachedStencils, NormalizeEqualsLevelSetTrackerBitwise)
 {
     using openvdb::FloatGrid;
-    auto a = openvdb::tools::createLevelSetSphere<FloatGrid>(2.0f, openvdb::Vec3f(0.33f, -0.17f, 0.04f),
-                                                             0.1f, 3.0f);
+    auto a = openvdb::tools::createLevelSetSphere<FloatGrid>(
+        2.0f, openvdb::Vec3f(0.33f, -0.17f, 0.04f), 0.1f, 3.0f);
     size_t n = 0;
     for (auto it = a->tree().beginValueOn(); it; ++it, ++n) {
         const Vec3d x = a->indexToWorld(it.getCoord());

@@ -110,9 +110,20 @@ public:
         if (!holds(c)) return sampleComponent(accessor(), a, p, lo, hi);
         return componentInBlock(a, q, c, lo, hi);
     }
+    /// (component(0, p), component(1, p), component(2, p)), sharing their floors: component
+    /// a's stencil starts at floor(p + 0.5 e_a), which is floor(p) but along a.
     openvdb::Vec3d velocity(const openvdb::Vec3d& p)
     {
-        return openvdb::Vec3d(component(0, p), component(1, p), component(2, p));
+        const openvdb::Coord lo = floorCoord(p);
+        openvdb::Vec3d out;
+        for (int a = 0; a < 3; ++a) {
+            openvdb::Vec3d q = p;
+            q[a] += 0.5;
+            openvdb::Coord c = lo;
+            c[a] = int(std::floor(q[a]));
+            out[a] = holds(c) ? componentInBlock(a, q, c) : sampleComponent(accessor(), a, p);
+        }
+        return out;
     }
     openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>& accessor() { return mBlock.accessor(); }
 

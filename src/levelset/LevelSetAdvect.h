@@ -9,6 +9,7 @@
 #include <atomic>
 #include <vector>
 
+#include "core/LeafBlock.h"
 #include "core/LeafStencil.h"
 #include "core/SparseClip.h"
 #include "levelset/Normalize.h"
@@ -31,6 +32,18 @@ namespace spindrift {
 /// surrounding voxels. The quadratic keeps thin features far better than trilinear, but alone it
 /// overshoots next to a thinning sheet and creates spurious zero crossings (blobs of new liquid);
 /// the clamp makes it monotone without giving up its accuracy in smooth regions.
+inline float interpolateLevelSet(float (&v)[3][3][3], const openvdb::Vec3d& frac)
+{
+    float lo = std::numeric_limits<float>::max(), hi = -lo;
+    for (int d = 0; d < 8; ++d) {
+        const float x = v[1 + (d & 1)][1 + ((d >> 1) & 1)][1 + ((d >> 2) & 1)];
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+    }
+    return std::clamp(
+        float(openvdb::tools::QuadraticSampler::triquadraticInterpolation(v, frac)), lo, hi);
+}
+
 template<typename AccessorT>
 float sampleLevelSet(AccessorT& acc, const openvdb::Vec3d& ijk)
 {
@@ -39,14 +52,25 @@ float sampleLevelSet(AccessorT& acc, const openvdb::Vec3d& ijk)
     const Coord base = floorCoord(ijk);
     float v[3][3][3];
     fetchBlock<3>(acc, base.offsetBy(-1), v);
-    float lo = std::numeric_limits<float>::max(), hi = -lo;
-    for (int d = 0; d < 8; ++d) {
-        const float x = v[1 + (d & 1)][1 + ((d >> 1) & 1)][1 + ((d >> 2) & 1)];
-        lo = std::min(lo, x);
-        hi = std::max(hi, x);
-    }
-    return std::clamp(float(tools::QuadraticSampler::triquadraticInterpolation(v, ijk - base.asVec3d())),
-                      lo, hi);
+    return interpolateLevelSet(v, ijk - base.asVec3d());
+}
+
+/// sampleLevelSet from a dense block around a leaf (core/LeafBlock.h), through the block's
+/// tree where the 27 values are not all in it: the same values, so the same result.
+inline float sampleLevelSet(LeafBlock<openvdb::FloatTree>& block, const openvdb::Vec3d& ijk)
+{
+    using namespace openvdb;
+    const Coord base = floorCoord(ijk);
+    const Coord first = base.offsetBy(-1);
+    if (!block.holdsVoxel(first) || !block.holdsVoxel(base.offsetBy(1)))
+        return sampleLevelSet(block.accessor(), ijk);
+    const float* at = block.at(first);
+    const size_t sx = block.strideX(), sy = block.strideY();
+    float v[3][3][3];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k) v[i][j][k] = at[i * sx + j * sy + k];
+    return interpolateLevelSet(v, ijk - base.asVec3d());
 }
 
 /// Make every inside (negative) tile wholly outside @a domain an outside one. The flood fill
@@ -170,9 +194,10 @@ inline void clearFalseInsideTiles(openvdb::FloatTree& tree, const openvdb::Coord
     }
 }
 
-/// Reinitialise phi to |grad phi| = 1 on its band (LevelSetTracker's PDE, normalizeLevelSet), trim the band back to
-/// its half width and flood the signs of the tiles inside (and, given the simulation @a domain,
-/// call the tiles beyond it outside; see outsideBeyond). Normalising comes first: a full
+/// Reinitialise phi to |grad phi| = 1 on its band (LevelSetTracker's PDE, run leaf-locally by
+/// normalizeLevelSet), trim the band back to its half width and flood the signs of the tiles
+/// inside (and, given the simulation @a domain, call the tiles beyond it outside; see
+/// outsideBeyond). Normalising comes first: a full
 /// tank's only crossing is the one clipping makes at the edge of the kept region, and
 /// normalisation is what turns it into band values. (FastSweeping's sdfToSdf was measured as
 /// the alternative: it lost the whole Zalesak sphere at 50^3 and ran 20x slower.)
@@ -207,10 +232,11 @@ void resampleLevelSet(openvdb::FloatGrid& surface, int dilation, const openvdb::
     auto phi = std::make_shared<FloatTree>(surface.tree());
     tools::dilateActiveValues(*phi, dilation, tools::NN_FACE, tools::IGNORE_TILES);
     tree::LeafManager<FloatTree> leaves(*phi);
-    leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
-        auto value = makeValue();
-        for (auto it = leaf.beginValueOn(); it; ++it)
-            it.setValue(std::clamp(value(it.getCoord()), -background, background));
+    tbb::parallel_for(leaves.leafRange(), [&](const tree::LeafManager<FloatTree>::LeafRange& r) {
+        auto value = makeValue(); // one per range: it may hold per-leaf blocks
+        for (auto leaf = r.begin(); leaf; ++leaf)
+            for (auto it = leaf->beginValueOn(); it; ++it)
+                it.setValue(std::clamp(value(it.getCoord()), -background, background));
     });
     clipSparse(*phi, keep);
     surface.setTree(phi);

@@ -54,7 +54,8 @@ void normalizeLevelSet(FloatGrid& phi, int iterations)
     std::vector<float> next(leaves.leafCount() * LeafT::SIZE);
     for (int n = 0; n < iterations; ++n) {
         // Every leaf reads the previous iteration's values, so the new ones wait in `next`.
-        tbb::parallel_for(leaves.leafRange(), [&](const tree::LeafManager<FloatTree>::LeafRange& r) {
+        using Range = tree::LeafManager<FloatTree>::LeafRange;
+        tbb::parallel_for(leaves.leafRange(), [&](const Range& r) {
             Block block(phi.tree(), kReach);
             for (auto leaf = r.begin(); leaf; ++leaf) {
                 block.load(leaf->origin());

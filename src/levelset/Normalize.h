@@ -14,6 +14,7 @@ namespace spindrift {
 /// Reinitialise the active values of level set @a phi in place by @a iterations steps of
 /// LevelSetTracker's normalisation PDE (dt = 0.3 dx each); inactive values are read, never
 /// changed.
-void normalizeLevelSet(openvdb::FloatGrid& phi, int iterations = int(openvdb::LEVEL_SET_HALF_WIDTH));
+void normalizeLevelSet(openvdb::FloatGrid& phi,
+                       int iterations = int(openvdb::LEVEL_SET_HALF_WIDTH));
 
 } // namespace spindrift

@@ -93,8 +93,8 @@ Int32Tree::Ptr markerCounts(const FloatTree& topology, const ParticleSet& p,
             if (!box.isInside(c)) continue;
             if (auto* leaf = acc.probeLeaf(c)) {
                 // Integer sums: the same counts whatever the thread schedule.
-                __atomic_fetch_add(&leaf->buffer().data()[Int32Tree::LeafNodeType::coordToOffset(c)],
-                                   1, __ATOMIC_RELAXED);
+                Int32* count = &leaf->buffer().data()[Int32Tree::LeafNodeType::coordToOffset(c)];
+                __atomic_fetch_add(count, 1, __ATOMIC_RELAXED);
             } else if (unplaced) {
                 lost.push_back(i);
             }

@@ -182,7 +182,8 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
     std::vector<size_t> order(n);
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
         size_t* next = &place[c * leaves];
-        for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i) order[next[slot[i]]++] = i;
+        for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
+            order[next[slot[i]]++] = i;
     });
     // A leaf's particles arrive as a few runs already in id order (those that stayed, and
     // those from each neighbour it gained): merge the runs, rather than sort them afresh.

@@ -177,6 +177,8 @@ private:
         resampleLevelSet(*s.surface, int(std::ceil(maxShift)) + 1, keep, [&] {
             return [&, in = tree::ValueAccessor<const FloatTree>(phi0),
                     vel = VelocityBlock(u, traceHalo(maxShift)),
+                    // A trace ends within traceHalo - 1 cells; its samples reach 2 beyond.
+                    phiBlock = LeafBlock<FloatTree>(phi0, traceHalo(maxShift) + 1),
                     solid = s.collider ? std::optional<tree::ValueAccessor<const FloatTree>>(
                                              s.collider->tree())
                                        : std::nullopt](const Coord& c) mutable -> float {
@@ -197,9 +199,12 @@ private:
                     }
                 }
                 const Coord leaf = VelocityBlock::leafOf(c);
-                if (!vel.loaded() || vel.leafOrigin() != leaf) vel.load(leaf);
+                if (!vel.loaded() || vel.leafOrigin() != leaf) {
+                    vel.load(leaf);
+                    phiBlock.load(leaf);
+                }
                 const Vec3d back = traceBack(vel, inside.asVec3d(), h, s.cells, mTraceCells);
-                float v = sampleLevelSet(in, back);
+                float v = sampleLevelSet(phiBlock, back);
                 if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
                 return v;
             };
