@@ -110,21 +110,10 @@ public:
         if (!holds(c)) return sampleComponent(accessor(), a, p, lo, hi);
         return componentInBlock(a, q, c, lo, hi);
     }
-    /// (component(0, p), component(1, p), component(2, p)), sharing their floors: component
-    /// a's stencil starts at floor(p + 0.5 e_a), which is floor(p) but along a.
-    openvdb::Vec3d velocity(const openvdb::Vec3d& p)
-    {
-        const openvdb::Coord lo = floorCoord(p);
-        openvdb::Vec3d out;
-        for (int a = 0; a < 3; ++a) {
-            openvdb::Vec3d q = p;
-            q[a] += 0.5;
-            openvdb::Coord c = lo;
-            c[a] = int(std::floor(q[a]));
-            out[a] = holds(c) ? componentInBlock(a, q, c) : sampleComponent(accessor(), a, p);
-        }
-        return out;
-    }
+    /// (component(0, p), component(1, p), component(2, p)), sharing their floors.
+    openvdb::Vec3d velocity(const openvdb::Vec3d& p) { return sample<false>(p); }
+    /// velocity(p) for samples in leaf order: the block follows them (LeafBlock::follow).
+    openvdb::Vec3d followingVelocity(const openvdb::Vec3d& p) { return sample<true>(p); }
     openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>& accessor() { return mBlock.accessor(); }
 
     /// The sample from a stencil known to lie in the block (@a q shifted, @a c its floor).
@@ -143,6 +132,24 @@ public:
 
 private:
     using Block = LeafBlock<openvdb::Vec3fTree>;
+
+    /// Component a's stencil starts at floor(p + 0.5 e_a), which is floor(p) but along a.
+    template<bool Follow>
+    openvdb::Vec3d sample(const openvdb::Vec3d& p)
+    {
+        const openvdb::Coord lo = floorCoord(p);
+        openvdb::Vec3d out;
+        for (int a = 0; a < 3; ++a) {
+            openvdb::Vec3d q = p;
+            q[a] += 0.5;
+            openvdb::Coord c = lo;
+            c[a] = int(std::floor(q[a]));
+            const bool inBlock = Follow ? follow(c) : holds(c);
+            out[a] = inBlock ? componentInBlock(a, q, c) : sampleComponent(accessor(), a, p);
+        }
+        return out;
+    }
+
     Block mBlock;
 };
 
@@ -157,22 +164,8 @@ public:
     }
     openvdb::Vec3f operator()(const openvdb::Vec3f& world)
     {
-        const openvdb::Vec3d p = mToIndex(openvdb::Vec3d(world));
-        // Component a's stencil starts at floor(p + 0.5 e_a): floor(p) but along a.
-        const openvdb::Coord lo = floorCoord(p);
-        openvdb::Vec3f out;
-        for (int a = 0; a < 3; ++a) {
-            openvdb::Vec3d q = p;
-            q[a] += 0.5;
-            openvdb::Coord c = lo;
-            c[a] = int(std::floor(q[a]));
-            if (!mBlock.follow(c)) {
-                out[a] = sampleComponent(mBlock.accessor(), a, p);
-                continue;
-            }
-            out[a] = mBlock.componentInBlock(a, q, c);
-        }
-        return out;
+        // Each component is a float: the conversions through double are exact.
+        return openvdb::Vec3f(mBlock.followingVelocity(mToIndex(openvdb::Vec3d(world))));
     }
 
 private:
