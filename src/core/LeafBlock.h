@@ -72,13 +72,7 @@ public:
     }
 
     /// True if the 2x2x2 stencil from @a c lies in the block.
-    bool holds(const openvdb::Coord& c) const
-    {
-        if (!mLoaded) return false;
-        for (int d = 0; d < 3; ++d)
-            if (c[d] < mOrigin[d] || c[d] + 1 >= mOrigin[d] + mSide) return false;
-        return true;
-    }
+    bool holds(const openvdb::Coord& c) const { return holdsVoxel(c) && holdsVoxel(c.offsetBy(1)); }
 
     /// True if voxel @a c lies in the block.
     bool holdsVoxel(const openvdb::Coord& c) const
@@ -109,14 +103,15 @@ public:
     size_t strideY() const { return size_t(mSide); }
     size_t strideX() const { return size_t(mSide) * size_t(mSide); }
 
-    /// The 2x2x2 stencil from @a c (which holds() must accept).
-    void stencil(const openvdb::Coord& c, ValueT (&v)[2][2][2]) const
+    /// The N^3 stencil from @a c (whose first and last voxels the block must hold).
+    template<int N>
+    void stencil(const openvdb::Coord& c, ValueT (&v)[N][N][N]) const
     {
         const ValueT* base = at(c);
         const size_t sx = strideX(), sy = strideY();
-        for (int i = 0; i < 2; ++i)
-            for (int j = 0; j < 2; ++j)
-                for (int k = 0; k < 2; ++k) v[i][j][k] = base[i * sx + j * sy + k];
+        for (int i = 0; i < N; ++i)
+            for (int j = 0; j < N; ++j)
+                for (int k = 0; k < N; ++k) v[i][j][k] = base[i * sx + j * sy + k];
     }
 
     openvdb::tree::ValueAccessor<const TreeT>& accessor() { return mAcc; }

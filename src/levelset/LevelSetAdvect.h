@@ -64,12 +64,8 @@ inline float sampleLevelSet(LeafBlock<openvdb::FloatTree>& block, const openvdb:
     const Coord first = base.offsetBy(-1);
     if (!block.holdsVoxel(first) || !block.holdsVoxel(base.offsetBy(1)))
         return sampleLevelSet(block.accessor(), ijk);
-    const float* at = block.at(first);
-    const size_t sx = block.strideX(), sy = block.strideY();
     float v[3][3][3];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) v[i][j][k] = at[i * sx + j * sy + k];
+    block.stencil(first, v);
     return interpolateLevelSet(v, ijk - base.asVec3d());
 }
 

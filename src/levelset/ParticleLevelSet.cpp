@@ -73,15 +73,18 @@ uint64_t hashCell(const Coord& c, uint64_t seed)
     return h ^ (h >> 31);
 }
 
-/// Markers per cell for the cells of @a topology's leaves inside @a box, counted in parallel
-/// into a tree of that topology (a cell of no leaf reads 0). @a counts(i) says whether particle
+/// Markers per cell for the cells inside @a box of @a topology's leaves, counted in parallel
+/// into a tree of those leaves (a cell of no leaf reads 0; a local reseed's small box costs
+/// its leaves, not the whole band). @a counts(i) says whether particle
 /// i counts. Markers whose cell lies in no leaf are appended to @a unplaced if it is given.
 template<typename Counts>
 Int32Tree::Ptr markerCounts(const FloatTree& topology, const ParticleSet& p,
                             const math::Transform& xform, const CoordBBox& box,
                             const Counts& counts, std::vector<size_t>* unplaced = nullptr)
 {
-    auto grid = std::make_shared<Int32Tree>(topology, 0, TopologyCopy());
+    auto grid = std::make_shared<Int32Tree>(0);
+    for (auto leaf = topology.cbeginLeaf(); leaf; ++leaf)
+        if (box.hasOverlap(leaf->getNodeBoundingBox())) grid->touchLeaf(leaf->origin());
     std::mutex unplacedMutex;
     const WorldToIndex toIndex(xform);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
