@@ -309,3 +309,35 @@ TEST(LeafCachedStencils, LevelSetInteriorEqualsOpenVdbsInteriorMaskVoxelForVoxel
         EXPECT_EQ(onlyTheirs.activeVoxelCount(), 0u) << iso;
     }
 }
+
+TEST(LeafCachedStencils, SparseClipEqualsOpenVdbsClipInValuesAndStates)
+{
+    using openvdb::CoordBBox;
+    using openvdb::FloatGrid;
+    auto phi = openvdb::tools::createLevelSetSphere<FloatGrid>(
+        4.0f, openvdb::Vec3f(0.3f, -0.2f, 0.1f), 0.1f, 3.0f);
+    openvdb::FloatTree& tree = phi->tree();
+    // Tiles the box cuts, wholly outside it and inside it: inactive inside, active, at the
+    // leaf's parent level and a 128^3 node's.
+    tree.addTile(1, Coord(-96, 0, 0), -0.3f, false);
+    tree.addTile(1, Coord(-64, 8, 0), 0.7f, true);
+    tree.addTile(1, Coord(200, 200, 200), -0.3f, false);
+    tree.addTile(2, Coord(128, 0, 0), -0.3f, false);
+    const CoordBBox keep(Coord(-70, -29, -13), Coord(131, 23, 37));
+    openvdb::FloatTree theirs(tree), mine(tree);
+    theirs.clip(keep);
+    clipSparse(mine, keep);
+    const CoordBBox look(Coord(-100, -60, -60), Coord(300, 300, 300));
+    size_t differing = 0, checked = 0;
+    openvdb::tree::ValueAccessor<const openvdb::FloatTree> a(mine), b(theirs);
+    for (int x = look.min().x(); x <= look.max().x(); ++x)
+        for (int y = look.min().y(); y <= look.max().y(); y += (x % 7 == 0 ? 1 : 5))
+            for (int z = look.min().z(); z <= look.max().z(); ++z) {
+                const Coord c(x, y, z);
+                ++checked;
+                differing += a.getValue(c) != b.getValue(c) || a.isValueOn(c) != b.isValueOn(c);
+            }
+    EXPECT_GT(checked, 1000000u);
+    EXPECT_EQ(differing, 0u);
+    EXPECT_EQ(mine.activeVoxelCount(), theirs.activeVoxelCount());
+}
