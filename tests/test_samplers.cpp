@@ -341,3 +341,43 @@ TEST(LeafCachedStencils, SparseClipEqualsOpenVdbsClipInValuesAndStates)
     EXPECT_EQ(differing, 0u);
     EXPECT_EQ(mine.activeVoxelCount(), theirs.activeVoxelCount());
 }
+
+/// A sphere moved 2.6 cells in one semi-Lagrangian step: the band grows only where the
+/// interface came towards its edge, yet holds every voxel within the half width of the moved
+/// sphere, at its distance.
+TEST(LevelSetBand, GrowsToTheMovedInterfaceAndHoldsItsHalfWidth)
+{
+    using openvdb::FloatGrid;
+    const float dx = 0.05f, radius = 0.61f;
+    const Vec3d centre(0.013, -0.021, 0.007), shift(2.6, 0.0, 0.0); // index units
+    auto phi = openvdb::tools::createLevelSetSphere<FloatGrid>(
+        radius, openvdb::Vec3f(centre), dx, kLevelSetHalfWidth);
+    const FloatGrid::Ptr old = phi->deepCopy();
+    const size_t oldBand = size_t(phi->tree().activeVoxelCount());
+    const openvdb::CoordBBox keep(Coord(-60), Coord(60));
+    resampleLevelSet(*phi, int(std::ceil(shift.x())) + 1, keep, [&] {
+        return [acc = openvdb::tree::ValueAccessor<const openvdb::FloatTree>(old->tree())](
+                   const Coord& c) mutable { return sampleLevelSet(acc, c.asVec3d() - Vec3d(2.6, 0, 0)); };
+    });
+    const Vec3d moved = centre / double(dx) + shift;
+    openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(phi->tree());
+    size_t covered = 0, missing = 0;
+    double worst = 0;
+    for (int x = -25; x <= 25; ++x)
+        for (int y = -25; y <= 25; ++y)
+            for (int z = -25; z <= 25; ++z) {
+                const Coord c(x, y, z);
+                const double d = (c.asVec3d() - moved).length() - radius / dx; // cells
+                if (std::abs(d) < kLevelSetHalfWidth - 0.5) {
+                    ++covered;
+                    if (!acc.isValueOn(c)) ++missing;
+                }
+                if (std::abs(d) < 2.0) worst = std::max(worst, std::abs(acc.getValue(c) / dx - d));
+            }
+    EXPECT_GT(covered, 10000u);
+    EXPECT_EQ(missing, 0u);
+    // Triquadratic interpolation and three WENO5 passes: within a tenth of a cell near the surface.
+    EXPECT_LT(worst, 0.1);
+    // Nothing was left where the sphere moved away: about the old band's size, not twice it.
+    EXPECT_LT(double(phi->tree().activeVoxelCount()), 1.2 * double(oldBand));
+}

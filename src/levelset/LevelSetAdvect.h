@@ -4,9 +4,11 @@
 /// velocity, walls, colliders) and `spindrift verify` (analytic velocity fields).
 #pragma once
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <atomic>
+#include <unordered_map>
 #include <vector>
 
 #include "core/LeafBlock.h"
@@ -18,6 +20,7 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
 
@@ -213,27 +216,186 @@ inline void reinitializeLevelSet(openvdb::FloatGrid& surface,
     }
 }
 
-/// Grow the band by @a dilation cells (the step's displacement), give every band voxel the value
-/// of a per-thread functor `float(const Coord&)` from @a makeValue() (it reads the old phi, still
-/// owned by @a surface during the loop), clip to @a keep, and reinitialise (above) unless
-/// @a normalize is false. The particle level set passes false: its markers must correct the
-/// advected phi before reinitialisation moves it, and it reinitialises itself.
-template<typename ValueFactory>
-void resampleLevelSet(openvdb::FloatGrid& surface, int dilation, const openvdb::CoordBBox& keep,
-                      const ValueFactory& makeValue, bool normalize = true,
-                      const openvdb::CoordBBox* domain = nullptr)
+/// Voxels of a leaf, by offset (x << 6 | y << 3 | z): word x holds the y-z slab, bit 8 y + z.
+using LeafVoxels = openvdb::util::NodeMask<3>;
+
+/// The voxels one face step from @a e: [0] inside its own leaf, [1 + 2 a + s] in the leaf
+/// across its -a (s = 0) or +a (s = 1) face.
+inline void faceNeighbours(const LeafVoxels& e, LeafVoxels (&out)[7])
+{
+    constexpr uint64_t kZ0 = 0x0101010101010101ull, kZ7 = kZ0 << 7, kY0 = 0xFFull,
+                       kY7 = kY0 << 56;
+    for (auto& m : out) m.setOff();
+    for (int x = 0; x < 8; ++x) {
+        const uint64_t w = e.getWord<uint64_t>(x);
+        if (!w) continue;
+        uint64_t& self = out[0].getWord<uint64_t>(x);
+        if (x > 0) out[0].getWord<uint64_t>(x - 1) |= w;
+        else out[1].getWord<uint64_t>(7) |= w;
+        if (x < 7) out[0].getWord<uint64_t>(x + 1) |= w;
+        else out[2].getWord<uint64_t>(0) |= w;
+        self |= (w >> 8) | (w << 8) | ((w >> 1) & ~kZ7) | ((w << 1) & ~kZ0);
+        out[3].getWord<uint64_t>(x) |= (w & kY0) << 56;
+        out[4].getWord<uint64_t>(x) |= (w & kY7) >> 56;
+        out[5].getWord<uint64_t>(x) |= (w & kZ0) << 7;
+        out[6].getWord<uint64_t>(x) |= (w & kZ7) >> 7;
+    }
+}
+
+/// Voxels of a level set's leaf that one step of band growth added.
+struct FreshVoxels {
+    openvdb::FloatTree::LeafNodeType* leaf;
+    LeafVoxels on;
+};
+
+/// Grow @a phi's band by the voxels across a face from the voxels of @a from (every band voxel,
+/// when null) and return them (active, not yet evaluated). A neighbour joins when the voxel's
+/// new value lies within @a reach of zero (the interface has come towards the band's edge), or
+/// when the neighbour's present value has the other sign (a crossing the band would otherwise
+/// carry hidden in its inactive values: ghost corners and collider interiors copy values that
+/// need not be a distance, and a full tank's only crossing is at the kept region's edge).
+/// Nothing beyond @a keep joins. Leaf-local masks: an OpenVDB dilation of the band's topology
+/// per layer cost as much as evaluating the band.
+inline std::vector<FreshVoxels> growBand(openvdb::FloatTree& phi,
+                                         const std::vector<FreshVoxels>* from, float reach,
+                                         const openvdb::CoordBBox& keep)
 {
     using namespace openvdb;
-    const float background = surface.tree().background();
-    auto phi = std::make_shared<FloatTree>(surface.tree());
-    tools::dilateActiveValues(*phi, dilation, tools::NN_FACE, tools::IGNORE_TILES);
-    tree::LeafManager<FloatTree> leaves(*phi);
+    using Leaf = FloatTree::LeafNodeType;
+    std::vector<FreshVoxels> edge;
+    if (from) edge = *from;
+    else
+        for (auto leaf = phi.beginLeaf(); leaf; ++leaf)
+            edge.push_back({&*leaf, leaf->getValueMask()});
+    // Per edge leaf, per class (0: within reach, 1: at or below -reach, 2: at or above reach),
+    // the voxels a face away, in the leaf and its six neighbours.
+    struct Reach {
+        Coord origin[7];
+        LeafVoxels on[3][7];
+    };
+    std::vector<Reach> reached(edge.size());
+    tbb::parallel_for(size_t(0), edge.size(), [&](size_t n) {
+        Leaf& leaf = *edge[n].leaf;
+        LeafVoxels from[3];
+        for (auto it = edge[n].on.beginOn(); it; ++it) {
+            const float v = leaf.getValue(it.pos());
+            from[std::abs(v) < reach ? 0 : v < 0 ? 1 : 2].setOn(it.pos());
+        }
+        for (int c = 0; c < 3; ++c) faceNeighbours(from[c], reached[n].on[c]);
+        const Coord o = leaf.origin();
+        const int d = int(Leaf::DIM);
+        reached[n].origin[0] = o;
+        for (int a = 0; a < 3; ++a)
+            for (int side = 0; side < 2; ++side) {
+                Coord c = o;
+                c[a] += side ? d : -d;
+                reached[n].origin[1 + 2 * a + side] = c;
+            }
+    });
+    // Serial: new leaves are made here (from the tile they replace: a tile inside the liquid
+    // gives its sign to the leaf's inactive voxels, as a topology union does).
+    std::vector<FreshVoxels> fresh;
+    std::unordered_map<Leaf*, size_t> slot;
+    tree::ValueAccessor<FloatTree> acc(phi);
+    for (const Reach& r : reached)
+        for (int k = 0; k < 7; ++k)
+            for (int c = 0; c < 3; ++c) {
+                if (r.on[c][k].isOff()) continue;
+                const CoordBBox box = CoordBBox::createCube(r.origin[k], Leaf::DIM);
+                if (!keep.hasOverlap(box)) continue;
+                LeafVoxels on = r.on[c][k];
+                if (!keep.isInside(box))  // the kept region's edge: nothing beyond it is kept
+                    for (auto it = r.on[c][k].beginOn(); it; ++it)
+                        if (!keep.isInside(r.origin[k] + Leaf::offsetToLocalCoord(it.pos())))
+                            on.setOff(it.pos());
+                if (on.isOff()) continue;
+                Leaf* leaf = acc.probeLeaf(r.origin[k]);
+                if (c > 0) {
+                    // Only neighbours of the other sign (negative sources: positive ones).
+                    const auto otherSign = [c](float v) { return c == 1 ? v > 0 : v < 0; };
+                    if (!leaf) {
+                        if (!otherSign(acc.getValue(r.origin[k]))) continue;
+                    } else {
+                        for (auto it = on.beginOn(); it; ++it)
+                            if (!otherSign(leaf->getValue(it.pos()))) on.setOff(it.pos());
+                        if (on.isOff()) continue;
+                    }
+                }
+                if (!leaf) leaf = acc.touchLeaf(r.origin[k]);
+                const LeafVoxels added = on & !leaf->getValueMask();
+                if (added.isOff()) continue;
+                leaf->getValueMask() |= added;
+                const auto [it, inserted] = slot.emplace(leaf, fresh.size());
+                if (inserted) fresh.push_back({leaf, added});
+                else fresh[it->second].on |= added;
+            }
+    return fresh;
+}
+
+/// Give every band voxel of @a phi the value of a per-thread functor from @a makeValue(),
+/// clamped to the half width.
+template<typename ValueFactory>
+void evaluateBand(openvdb::FloatTree& phi, const ValueFactory& makeValue)
+{
+    using namespace openvdb;
+    const float background = phi.background();
+    tree::LeafManager<FloatTree> leaves(phi);
     tbb::parallel_for(leaves.leafRange(), [&](const tree::LeafManager<FloatTree>::LeafRange& r) {
         auto value = makeValue(); // one per range: it may hold per-leaf blocks
         for (auto leaf = r.begin(); leaf; ++leaf)
             for (auto it = leaf->beginValueOn(); it; ++it)
                 it.setValue(std::clamp(value(it.getCoord()), -background, background));
     });
+}
+
+/// evaluateBand on the voxels of @a fresh only.
+template<typename ValueFactory>
+void evaluateBand(const std::vector<FreshVoxels>& fresh, float background,
+                  const ValueFactory& makeValue)
+{
+    using namespace openvdb;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, fresh.size()), [&](const auto& r) {
+        auto value = makeValue();
+        for (size_t n = r.begin(); n != r.end(); ++n) {
+            auto& leaf = *fresh[n].leaf;
+            for (auto it = fresh[n].on.beginOn(); it; ++it) {
+                const float v = value(leaf.offsetToGlobalCoord(it.pos()));
+                leaf.setValueOnly(it.pos(), std::clamp(v, -background, background));
+            }
+        }
+    });
+}
+
+/// Give every band voxel the value of a per-thread functor `float(const Coord&)` from
+/// @a makeValue() (it reads the old phi, still owned by @a surface during the loop), growing the
+/// band by up to @a dilation cells (the step's displacement) only where its edge still holds
+/// values inside the half width; clip to @a keep, and reinitialise (above) unless @a normalize
+/// is false. The particle level set passes false: its markers must correct the advected phi
+/// before reinitialisation moves it, and it reinitialises itself.
+///
+/// The band grows a layer at a time from its edge where the interface came towards it, not by
+/// the whole displacement everywhere: most of the interface moves far less than the fastest
+/// point, and a uniform dilation of 4 cells on a half width of 4 evaluated, reinitialised and
+/// then trimmed away twice the band. A voxel is evaluated if a chain of face neighbours with
+/// values inside the half width links it to the old band: every voxel the trim keeps.
+template<typename ValueFactory>
+void resampleLevelSet(openvdb::FloatGrid& surface, int dilation, const openvdb::CoordBBox& keep,
+                      const ValueFactory& makeValue, bool normalize = true,
+                      const openvdb::CoordBBox* domain = nullptr)
+{
+    using namespace openvdb;
+    auto phi = std::make_shared<FloatTree>(surface.tree());
+    evaluateBand(*phi, makeValue);
+    // Grown from every value under the half width: all the trim keeps. (Grown only from values
+    // half a cell inside it, 3 % faster on a dam break, a thin sheet's breakup on a block in
+    // two-way coupling ended 13 % over its volume instead of 2 %.)
+    const float reach = phi->background();
+    std::vector<FreshVoxels> fresh;
+    for (int layer = 0; layer < dilation; ++layer) {
+        fresh = growBand(*phi, layer == 0 ? nullptr : &fresh, reach, keep);
+        if (fresh.empty()) break;
+        evaluateBand(fresh, phi->background(), makeValue);
+    }
     clipSparse(*phi, keep);
     surface.setTree(phi);
     if (normalize) reinitializeLevelSet(surface, domain);
