@@ -58,7 +58,11 @@ public:
     explicit AdvectStage(const Scene& scene)
         : mMacCormack(scene.solver.velocityAdvection == SolverSpec::Advection::MacCormack),
           mReinitialize(!scene.pls.enabled), mBand(scene.solver.maccormackBand),
-          mExtrapolation(extrapolationCells(scene)), mTraceCells(scene.solver.traceStepCells)
+          mExtrapolation(extrapolationCells(scene)), mTraceCells(scene.solver.traceStepCells),
+          // Two-way's solve holds SPH faces in the air: every face is traced there.
+          mAirCells(scene.spray.twoWay()
+                        ? 0.0
+                        : kAirFaceCells + (scene.physics.vorticity > 0 ? 2.0 : 0.0))
     {
         for (int i = 0; i < 6; ++i) mWalls[i] = scene.domain.boundary[i] == BoundaryType::Wall;
     }
@@ -70,8 +74,11 @@ public:
         // What u^n carries out through open sides leaves the liquid volume's target too.
         s.volumeTarget = std::max(0.0, s.volumeTarget - ctx.dt * openSideOutflow(s, ctx.scene));
         const double cellsMoved = maxVelocity(*s.velocity) * std::abs(h);
-        Vec3fTree::Ptr velocity = advectVelocity(s, h, cellsMoved);
+        // The level set first: the faces it leaves far from liquid need no trace. MacCormack's
+        // band is judged on phi^n.
+        const FloatTree::ConstPtr phiOld = s.surface->treePtr();
         advectLevelSet(s, h, cellsMoved);
+        Vec3fTree::Ptr velocity = advectVelocity(s, *phiOld, h, cellsMoved);
         s.velocity->setTree(velocity);
         fitVelocityTopology(s, mExtrapolation);
     }
@@ -79,8 +86,12 @@ public:
 private:
     /// Modified MacCormack on the faces: one forward trace per face gives the semi-Lagrangian
     /// value and the clamp's extrema together; the backward step and the correction run only on
-    /// the faces that take it (beyond `maccormack_band` of the interface and colliders).
-    Vec3fTree::Ptr advectVelocity(const SimState& s, double h, double cellsMoved) const
+    /// the faces that take it (beyond `maccormack_band` of the interface and colliders, judged
+    /// on @a phiOld). Faces whose two cells both lie `mAirCells` or more into the air of the new
+    /// level set keep u^n: the extrapolation overwrites every face that is not a liquid cell's
+    /// before anything reads it, so tracing the velocity band's outer layers was wasted.
+    Vec3fTree::Ptr advectVelocity(const SimState& s, const FloatTree& phiOld, double h,
+                                  double cellsMoved) const
     {
         using LeafT = Vec3fTree::LeafNodeType;
         const Vec3fTree& u0 = s.velocity->tree();
@@ -95,21 +106,40 @@ private:
         };
         std::vector<Correction> corr(mMacCormack ? leaves.leafCount() : 0);
         const float bandWorld = float(mBand * s.voxelSize());
+        const float airWorld = float(mAirCells * s.voxelSize());
         leaves.foreach([&](LeafT& leaf, size_t n) {
             VelocityBlock vel(u0, halo);
             vel.load(leaf.origin());
-            std::optional<tree::ValueAccessor<const FloatTree>> phi, solid;
+            std::optional<tree::ValueAccessor<const FloatTree>> phi, solid, phiNew;
             if (mMacCormack) {
-                phi.emplace(s.surface->tree());
+                phi.emplace(phiOld);
                 if (s.collider) solid.emplace(s.collider->tree());
             }
+            if (mAirCells > 0) phiNew.emplace(s.surface->tree());
+            const auto nearLiquid = [&](const Coord& c) {
+                return !phiNew || phiNew->getValue(c) < airWorld;
+            };
             for (auto it = leaf.beginValueOn(); it; ++it) {
                 const Coord ijk = it.getCoord();
-                // First order near the interface and colliders.
-                const bool correct = mMacCormack && !(std::abs(phi->getValue(ijk)) < bandWorld) &&
+                // Which faces are traced: all three when the cell is near liquid, else those
+                // shared with a cell below that is.
+                int traced = 7;
+                if (!nearLiquid(ijk)) {
+                    traced = 0;
+                    for (int a = 0; a < 3; ++a)
+                        if (nearLiquid(ijk.offsetBy(a == 0 ? -1 : 0, a == 1 ? -1 : 0,
+                                                    a == 2 ? -1 : 0)))
+                            traced |= 1 << a;
+                    if (traced == 0) continue;
+                }
+                // First order near the interface and colliders (and on partly traced cells:
+                // air faces the extrapolation overwrites).
+                const bool correct = mMacCormack && traced == 7 &&
+                                     !(std::abs(phi->getValue(ijk)) < bandWorld) &&
                                      !(solid && solid->getValue(ijk) < bandWorld);
-                Vec3f u, lo(0.0f), hi(0.0f);
+                Vec3f u = *it, lo(0.0f), hi(0.0f);
                 for (int a = 0; a < 3; ++a) {
+                    if (!(traced & (1 << a))) continue;
                     Vec3d face = ijk.asVec3d();
                     face[a] -= 0.5;
                     const Vec3d p = traceBack(vel, face, h, s.cells, mTraceCells);
@@ -218,6 +248,12 @@ private:
     int mBand;
     int mExtrapolation;
     double mTraceCells;
+    /// Faces with both cells at least this many cells into the air are not traced (0: all
+    /// are). Two: the particle level set's correction moves the surface by under a marker
+    /// radius, and the projection reads only liquid cells' faces; vorticity confinement's
+    /// stencil reaches two cells more.
+    double mAirCells;
+    static constexpr double kAirFaceCells = 2.0;
 };
 
 } // namespace
