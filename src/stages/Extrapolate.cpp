@@ -40,8 +40,9 @@ public:
         classify(s, *known);
         // The velocity band is a box dilation (Chebyshev distance), the sweeps grow in city-block
         // steps: up to 3 x layers sweeps reach every face of the band.
+        std::vector<uint8_t> done;
         for (int layer = 0; layer < 3 * mLayers; ++layer)
-            if (!sweep(vel, known)) break;
+            if (!sweep(vel, *known, done)) break;
         zeroUnreached(vel, *known);
     }
 
@@ -92,20 +93,29 @@ private:
     }
 
     /// One layer: unknown faces with known neighbours take their mean. False if nothing changed.
-    static bool sweep(Vec3fTree& vel, KnownTree::Ptr& known)
+    /// Every face reads the values and the known bits as the layer found them: the updates
+    /// are gathered per leaf and applied after the pass (no copy of either tree per layer).
+    /// Leaves whose faces are all known (@a done) are skipped from then on.
+    static bool sweep(Vec3fTree& vel, KnownTree& known, std::vector<uint8_t>& done)
     {
-        const Vec3fTree src(vel);
-        KnownTree::Ptr next(new KnownTree(*known));
-        std::atomic<bool> changed{false};
+        using Leaf = Vec3fTree::LeafNodeType;
+        struct Update {
+            Index pos;
+            Vec3f u;
+            int bits;
+        };
         tree::LeafManager<Vec3fTree> leaves(vel);
-        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
-            tree::ValueAccessor<const Vec3fTree> in(src);
-            tree::ValueAccessor<const KnownTree> k(*known);
-            tree::ValueAccessor<KnownTree> out(*next);
+        if (done.size() != leaves.leafCount()) done.assign(leaves.leafCount(), 0);
+        std::vector<std::vector<Update>> updates(leaves.leafCount());
+        leaves.foreach([&](const Leaf& leaf, size_t n) {
+            if (done[n]) return;
+            tree::ValueAccessor<const Vec3fTree> in(vel);
+            tree::ValueAccessor<const KnownTree> k(known);
             const auto* kLeaf = k.probeConstLeaf(leaf.origin());
-            for (auto it = leaf.beginValueOn(); it; ++it) {
+            bool complete = true;
+            for (auto it = leaf.cbeginValueOn(); it; ++it) {
                 const Coord ijk = it.getCoord();
-                int bits = kLeaf ? kLeaf->getValue(it.pos()) : k.getValue(ijk);
+                const int bits = kLeaf ? kLeaf->getValue(it.pos()) : k.getValue(ijk);
                 if ((bits & 7) == 7) continue;
                 Vec3f u = *it;
                 int newBits = bits;
@@ -129,14 +139,23 @@ private:
                         newBits |= 1 << a;
                     }
                 }
-                if (newBits != bits) {
-                    it.setValue(u);
-                    out.setValueOnly(ijk, newBits);
-                    changed = true;
-                }
+                if ((newBits & 7) != 7) complete = false;
+                if (newBits != bits) updates[n].push_back({it.pos(), u, newBits});
+            }
+            done[n] = complete;
+        });
+        std::atomic<bool> changed{false};
+        leaves.foreach([&](Leaf& leaf, size_t n) {
+            if (updates[n].empty()) return;
+            changed = true;
+            tree::ValueAccessor<KnownTree> k(known);
+            auto* kLeaf = k.probeLeaf(leaf.origin());
+            for (const Update& up : updates[n]) {
+                leaf.setValueOnly(up.pos, up.u);
+                if (kLeaf) kLeaf->setValueOnly(up.pos, up.bits);
+                else k.setValueOnly(leaf.offsetToGlobalCoord(up.pos), up.bits);
             }
         });
-        known = next;
         return changed;
     }
 
