@@ -6,6 +6,7 @@
 /// both bitwise); and trilinear sampling must reproduce a linear field exactly (to
 /// float rounding).
 #include "core/LeafBlock.h"
+#include "core/LeafMasks.h"
 #include "core/MacSampler.h"
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
@@ -380,4 +381,27 @@ TEST(LevelSetBand, GrowsToTheMovedInterfaceAndHoldsItsHalfWidth)
     EXPECT_LT(worst, 0.1);
     // Nothing was left where the sphere moved away: about the old band's size, not twice it.
     EXPECT_LT(double(phi->tree().activeVoxelCount()), 1.2 * double(oldBand));
+}
+
+TEST(LeafMasks, BoxDilationEqualsOpenVdbsVertexDilationVoxelForVoxel)
+{
+    std::mt19937 rng(7);
+    std::uniform_int_distribution<int> at(-21, 26);
+    for (const int radius : {1, 2, 3, 5, 7}) {
+        openvdb::BoolTree mine(false);
+        // Scattered voxels and a slab, across leaf edges and the origin.
+        for (int n = 0; n < 60; ++n) mine.setValueOn(Coord(at(rng), at(rng), at(rng)));
+        for (int x = -3; x <= 9; ++x)
+            for (int z = -9; z <= 4; ++z) mine.setValueOn(Coord(x, 12, z));
+        openvdb::BoolTree theirs(mine);
+        dilateBox(mine, radius);
+        openvdb::tools::dilateActiveValues(theirs, radius, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                           openvdb::tools::IGNORE_TILES);
+        EXPECT_EQ(mine.activeVoxelCount(), theirs.activeVoxelCount()) << radius;
+        openvdb::BoolTree onlyMine(mine), onlyTheirs(theirs);
+        onlyMine.topologyDifference(theirs);
+        onlyTheirs.topologyDifference(mine);
+        EXPECT_EQ(onlyMine.activeVoxelCount(), 0u) << radius;
+        EXPECT_EQ(onlyTheirs.activeVoxelCount(), 0u) << radius;
+    }
 }

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "core/Fields.h"
+#include "core/LeafMasks.h"
 #include "core/SparseClip.h"
 
 #include <openvdb/tools/LevelSetUtil.h>
@@ -145,8 +146,11 @@ void imposeReservoir(SimState& s, const Scene& scene)
 void fitVelocityTopology(SimState& state, int bandCells)
 {
     BoolTree::Ptr region = simulatedLiquidCells(state);
-    if (bandCells > 0) tools::dilateActiveValues(*region, bandCells, tools::NN_FACE_EDGE_VERTEX,
-                                                 tools::IGNORE_TILES);
+    // A box dilation (NN_FACE_EDGE_VERTEX, bandCells times), one pass per axis.
+    if (bandCells > 0 && bandCells < 8) dilateBox(*region, bandCells);
+    else if (bandCells > 0)
+        tools::dilateActiveValues(*region, bandCells, tools::NN_FACE_EDGE_VERTEX,
+                                  tools::IGNORE_TILES);
     // Clip to the domain cells plus one layer on the + sides (they hold the + boundary faces).
     const CoordBBox keep(Coord(0), state.cells);
     clipSparse(*region, keep);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/LeafBlock.h"
+#include "core/LeafMasks.h"
 #include "core/LeafStencil.h"
 #include "core/SparseClip.h"
 #include "levelset/Normalize.h"
@@ -213,32 +214,6 @@ inline void reinitializeLevelSet(openvdb::FloatGrid& surface,
     if (domain) {
         outsideBeyond(surface.tree(), *domain);
         clearFalseInsideTiles(surface.tree(), *domain);
-    }
-}
-
-/// Voxels of a leaf, by offset (x << 6 | y << 3 | z): word x holds the y-z slab, bit 8 y + z.
-using LeafVoxels = openvdb::util::NodeMask<3>;
-
-/// The voxels one face step from @a e: [0] inside its own leaf, [1 + 2 a + s] in the leaf
-/// across its -a (s = 0) or +a (s = 1) face.
-inline void faceNeighbours(const LeafVoxels& e, LeafVoxels (&out)[7])
-{
-    constexpr uint64_t kZ0 = 0x0101010101010101ull, kZ7 = kZ0 << 7, kY0 = 0xFFull,
-                       kY7 = kY0 << 56;
-    for (auto& m : out) m.setOff();
-    for (int x = 0; x < 8; ++x) {
-        const uint64_t w = e.getWord<uint64_t>(x);
-        if (!w) continue;
-        uint64_t& self = out[0].getWord<uint64_t>(x);
-        if (x > 0) out[0].getWord<uint64_t>(x - 1) |= w;
-        else out[1].getWord<uint64_t>(7) |= w;
-        if (x < 7) out[0].getWord<uint64_t>(x + 1) |= w;
-        else out[2].getWord<uint64_t>(0) |= w;
-        self |= (w >> 8) | (w << 8) | ((w >> 1) & ~kZ7) | ((w << 1) & ~kZ0);
-        out[3].getWord<uint64_t>(x) |= (w & kY0) << 56;
-        out[4].getWord<uint64_t>(x) |= (w & kY7) >> 56;
-        out[5].getWord<uint64_t>(x) |= (w & kZ0) << 7;
-        out[6].getWord<uint64_t>(x) |= (w & kZ7) >> 7;
     }
 }
 
