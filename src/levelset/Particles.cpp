@@ -107,15 +107,28 @@ size_t ParticleSet::moveKindTo(ParticleKind k, ParticleSet& to)
 }
 
 namespace {
+/// A scratch array of the calling thread kept between sorts (resized, not reallocated,
+/// each substep). Capture the reference, never the name, in parallel bodies.
+template<typename T, int Tag>
+std::vector<T>& scratch(size_t n)
+{
+    static thread_local std::vector<T> v;
+    v.resize(n);
+    return v;
+}
+
 template<typename T>
 void permute(std::vector<T>& v, const std::vector<size_t>& order)
 {
-    std::vector<T> out(v.size());
+    // The last call's array is this one's output: a fresh one was zeroed serially and paid its
+    // page faults every substep.
+    std::vector<T>& out = scratch<T, 1>(v.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, order.size(), 4096), [&](const auto& r) {
         for (size_t i = r.begin(); i != r.end(); ++i) out[i] = v[order[i]];
     });
     v.swap(out);
 }
+
 } // namespace
 
 void ParticleSet::sortByLeaf(const math::Transform& xform)
@@ -127,7 +140,7 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
     buckets.clear();
     if (n == 0) return;
     const Int32 mask = ~Int32(FloatTree::LeafNodeType::DIM - 1);
-    std::vector<Coord> leaf(n);
+    std::vector<Coord>& leaf = scratch<Coord, 0>(n);
     const WorldToIndex toIndex(xform);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
         for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -152,7 +165,7 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
     for (const auto& h : chunkHeads) heads.insert(heads.end(), h.begin(), h.end());
     std::sort(heads.begin(), heads.end());
     heads.erase(std::unique(heads.begin(), heads.end()), heads.end());
-    std::vector<uint32_t> slot(n);
+    std::vector<uint32_t>& slot = scratch<uint32_t, 0>(n);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
         size_t k = 0;
         for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -179,7 +192,7 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
         }
         start[b + 1] = sum;
     }
-    std::vector<size_t> order(n);
+    std::vector<size_t>& order = scratch<size_t, 0>(n);
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
         size_t* next = &place[c * leaves];
         for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
