@@ -108,11 +108,13 @@ size_t ParticleSet::moveKindTo(ParticleKind k, ParticleSet& to)
 
 namespace {
 /// A scratch array of the calling thread kept between sorts (resized, not reallocated,
-/// each substep). Capture the reference, never the name, in parallel bodies.
+/// each substep). Capture the reference, never the name, in parallel bodies. One far larger
+/// than needed (a larger set sorted before) is let go: permute swaps it into the set.
 template<typename T, int Tag>
 std::vector<T>& scratch(size_t n)
 {
     static thread_local std::vector<T> v;
+    if (v.capacity() > n + n / 4 + 4096) std::vector<T>().swap(v);
     v.resize(n);
     return v;
 }
