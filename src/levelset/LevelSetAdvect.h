@@ -21,7 +21,6 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/Morphology.h>
-#include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
 
@@ -344,7 +343,7 @@ void evaluateBand(const std::vector<FreshVoxels>& fresh, float background,
 /// Give every band voxel the value of a per-thread functor `float(const Coord&)` from
 /// @a makeValue() (it reads the old phi, still owned by @a surface during the loop), growing the
 /// band by up to @a dilation cells (the step's displacement) only where its edge still holds
-/// values inside the half width; clip to @a keep, and reinitialise (above) unless @a normalize
+/// values inside the half width (growBand); clip to @a keep, and reinitialise (above) unless @a normalize
 /// is false. The particle level set passes false: its markers must correct the advected phi
 /// before reinitialisation moves it, and it reinitialises itself.
 ///
@@ -352,7 +351,8 @@ void evaluateBand(const std::vector<FreshVoxels>& fresh, float background,
 /// the whole displacement everywhere: most of the interface moves far less than the fastest
 /// point, and a uniform dilation of 4 cells on a half width of 4 evaluated, reinitialised and
 /// then trimmed away twice the band. A voxel is evaluated if a chain of face neighbours with
-/// values inside the half width links it to the old band: every voxel the trim keeps.
+/// values inside the half width links it to the old band (every voxel the trim keeps), or if
+/// it is an inactive neighbour of the other sign (see growBand).
 template<typename ValueFactory>
 void resampleLevelSet(openvdb::FloatGrid& surface, int dilation, const openvdb::CoordBBox& keep,
                       const ValueFactory& makeValue, bool normalize = true,
