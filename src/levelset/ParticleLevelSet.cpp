@@ -236,20 +236,74 @@ struct SettleRules {
     const FloatGrid* solid = nullptr;
 };
 
-/// True if a positive marker's sphere covers the centre of a cell where phi is a local maximum.
-bool coversLocalMaximum(PhiSampler& phiAt, const Vec3d& ijk, float radius, double dx)
+/// True if phi at cell @a c is a local maximum: no face neighbour above it by more than
+/// @a tolerance. @a value(c) reads phi.
+template<typename Value>
+bool isLocalMaximum(Value&& value, const Coord& c, float tolerance)
 {
-    const float tolerance = float(1e-3 * dx);
-    auto isLocalMax = [&](const Coord& c) {
-        const float v = phiAt.value(c);
-        for (int a = 0; a < 3; ++a)
-            for (int s = -1; s <= 1; s += 2) {
-                Coord n = c;
-                n[a] += s;
-                if (phiAt.value(n) > v + tolerance) return false;
-            }
-        return true;
+    const float v = value(c);
+    for (int a = 0; a < 3; ++a)
+        for (int s = -1; s <= 1; s += 2) {
+            Coord n = c;
+            n[a] += s;
+            if (value(n) > v + tolerance) return false;
+        }
+    return true;
+}
+
+/// isLocalMaximum for every voxel of phi's leaves, computed once per settle pass: each positive
+/// marker tested seven values for each cell centre it covered, the same cells again and again
+/// (32 markers a cell), and that was half of settle's time. Cells of no leaf are left to
+/// isLocalMaximum itself.
+class LocalMaxima {
+public:
+    LocalMaxima(const FloatTree& phi, float tolerance) : mTolerance(tolerance)
+    {
+        tree::LeafManager<const FloatTree> leaves(phi);
+        std::vector<BoolTree::LeafNodeType*> out(leaves.leafCount(), nullptr);
+        leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t n) {
+            tree::ValueAccessor<const FloatTree> acc(phi);
+            const CoordBBox box = leaf.getNodeBoundingBox();
+            const auto value = [&](const Coord& c) {
+                return box.isInside(c) ? leaf.getValue(c) : acc.getValue(c);
+            };
+            auto maxima = std::make_unique<BoolTree::LeafNodeType>(leaf.origin(), false);
+            for (Index i = 0; i < FloatTree::LeafNodeType::SIZE; ++i)
+                if (isLocalMaximum(value, leaf.offsetToGlobalCoord(i), tolerance))
+                    maxima->setValueOn(i);
+            out[n] = maxima.release();
+        });
+        for (BoolTree::LeafNodeType* leaf : out) mMaxima.addLeaf(leaf);
+    }
+    /// isLocalMaximum(phi, c): one thread's reader.
+    class Reader {
+    public:
+        Reader(const LocalMaxima& m, PhiSampler& phiAt)
+            : mOwner(m), mAcc(m.mMaxima), mPhiAt(phiAt)
+        {
+        }
+        bool operator()(const Coord& c)
+        {
+            if (const auto* leaf = mAcc.probeConstLeaf(c)) return leaf->isValueOn(c);
+            return isLocalMaximum([&](const Coord& n) { return mPhiAt.value(n); }, c,
+                                  mOwner.mTolerance);
+        }
+
+    private:
+        const LocalMaxima& mOwner;
+        tree::ValueAccessor<const BoolTree> mAcc;
+        PhiSampler& mPhiAt;
     };
+
+private:
+    BoolTree mMaxima{false};
+    float mTolerance;
+};
+
+/// True if a positive marker's sphere covers the centre of a cell where phi is a local maximum.
+bool coversLocalMaximum(LocalMaxima::Reader& isLocalMax, const Vec3d& ijk, float radius,
+                        double dx)
+{
     // The cell centres the sphere may cover are the corners of the particle's block.
     const Coord base(int(std::floor(ijk[0])), int(std::floor(ijk[1])), int(std::floor(ijk[2])));
     const double r2 = std::pow(double(radius) / dx, 2);
@@ -259,6 +313,9 @@ bool coversLocalMaximum(PhiSampler& phiAt, const Vec3d& ijk, float radius, doubl
     }
     return false;
 }
+
+/// Tolerance of the local-maximum test: phi's own rounding on a flat top.
+float localMaximumTolerance(double dx) { return float(1e-3 * dx); }
 
 bool isOutside(std::optional<Accessor>& solidAcc, const FloatGrid* solid, const BBoxd& domain,
                const Vec3f& x)
@@ -291,8 +348,12 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
         std::lock_guard<std::mutex> lock(logMutex);
         list.push_back({p.id[i], p.position[i], p.velocity[i]});
     };
+    std::optional<LocalMaxima> maxima;
+    if (rules.localMaxima) maxima.emplace(phi.tree(), localMaximumTolerance(dx));
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
         PhiSampler phiAt(phi.tree()); // the particles are sorted by leaf
+        std::optional<LocalMaxima::Reader> isLocalMax;
+        if (maxima) isLocalMax.emplace(*maxima, phiAt);
         std::optional<Accessor> solidAcc;
         if (rules.solid) solidAcc.emplace(rules.solid->tree());
         for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -301,7 +362,7 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
             const float side = sideOf(p.kind[i]);
             if (rules.radii && isMarker(p.kind[i])) p.radius[i] = std::clamp(side * d, rMin, rMax);
             if (rules.localMaxima && p.kind[i] == ParticleKind::Positive &&
-                coversLocalMaximum(phiAt, ijk, p.radius[i], dx)) {
+                coversLocalMaximum(*isLocalMax, ijk, p.radius[i], dx)) {
                 keep[i] = 0;
                 continue; // deleted before removal sees it
             }
