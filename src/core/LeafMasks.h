@@ -55,25 +55,21 @@ inline void shiftWord(uint64_t w, int axis, int k, uint64_t& stay, uint64_t& spi
 /// across its -a (s = 0) or +a (s = 1) face.
 inline void faceNeighbours(const LeafVoxels& e, LeafVoxels (&out)[7])
 {
-    using leafmask::kZ0;
-    constexpr uint64_t kZ7 = kZ0 << 7, kY0 = 0xFFull, kY7 = kY0 << 56;
     for (auto& m : out) m.setOff();
     for (int x = 0; x < 8; ++x) {
         const uint64_t w = e.getWord<uint64_t>(x);
         if (!w) continue;
-        uint64_t& self = out[0].getWord<uint64_t>(x);
-        if (x > 0) out[0].getWord<uint64_t>(x - 1) |= w;
-        else out[1].getWord<uint64_t>(7) |= w;
-        if (x < 7) out[0].getWord<uint64_t>(x + 1) |= w;
-        else out[2].getWord<uint64_t>(0) |= w;
-        self |= (w >> 8) | (w << 8) | ((w >> 1) & ~kZ7) | ((w << 1) & ~kZ0);
-        out[3].getWord<uint64_t>(x) |= (w & kY0) << 56;
-        out[4].getWord<uint64_t>(x) |= (w & kY7) >> 56;
-        out[5].getWord<uint64_t>(x) |= (w & kZ0) << 7;
-        out[6].getWord<uint64_t>(x) |= (w & kZ7) >> 7;
+        (x > 0 ? out[0].getWord<uint64_t>(x - 1) : out[1].getWord<uint64_t>(7)) |= w;
+        (x < 7 ? out[0].getWord<uint64_t>(x + 1) : out[2].getWord<uint64_t>(0)) |= w;
+        for (int axis = 1; axis < 3; ++axis)
+            for (int side = 0; side < 2; ++side) {
+                uint64_t stay, spill;
+                leafmask::shiftWord(w, axis, side ? 1 : -1, stay, spill);
+                out[0].getWord<uint64_t>(x) |= stay;
+                out[1 + 2 * axis + side].getWord<uint64_t>(x) |= spill;
+            }
     }
 }
-
 
 /// Dilate the active voxels of @a mask by a box of @a radius voxels (0 to 7) on every side:
 /// tools::dilateActiveValues(mask, radius, NN_FACE_EDGE_VERTEX, IGNORE_TILES) in three axis

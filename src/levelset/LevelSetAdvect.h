@@ -224,24 +224,26 @@ struct FreshVoxels {
 
 /// Grow @a phi's band by the voxels across a face from the voxels of @a from (every band voxel,
 /// when null) and return them (active, not yet evaluated). A neighbour joins when the voxel's
-/// new value lies within @a reach of zero (the interface has come towards the band's edge), or
+/// new value lies inside the half width (the interface has come towards the band's edge), or
 /// when the neighbour's present value has the other sign (a crossing the band would otherwise
 /// carry hidden in its inactive values: ghost corners and collider interiors copy values that
 /// need not be a distance, and a full tank's only crossing is at the kept region's edge).
 /// Nothing beyond @a keep joins. Leaf-local masks: an OpenVDB dilation of the band's topology
 /// per layer cost as much as evaluating the band.
 inline std::vector<FreshVoxels> growBand(openvdb::FloatTree& phi,
-                                         const std::vector<FreshVoxels>* from, float reach,
+                                         const std::vector<FreshVoxels>* from,
                                          const openvdb::CoordBBox& keep)
 {
     using namespace openvdb;
     using Leaf = FloatTree::LeafNodeType;
+    const float reach = phi.background();
     std::vector<FreshVoxels> edge;
     if (from) edge = *from;
     else
         for (auto leaf = phi.beginLeaf(); leaf; ++leaf)
             edge.push_back({&*leaf, leaf->getValueMask()});
-    // Per edge leaf, per class (0: within reach, 1: at or below -reach, 2: at or above reach),
+    // Per edge leaf, per class (0: inside the half width, 1: at or below -background, 2: at or
+    // above it),
     // the voxels a face away, in the leaf and its six neighbours.
     struct Reach {
         Coord origin[7];
@@ -364,10 +366,9 @@ void resampleLevelSet(openvdb::FloatGrid& surface, int dilation, const openvdb::
     // Grown from every value under the half width: all the trim keeps. (Grown only from values
     // half a cell inside it, 3 % faster on a dam break, a thin sheet's breakup on a block in
     // two-way coupling ended 13 % over its volume instead of 2 %.)
-    const float reach = phi->background();
     std::vector<FreshVoxels> fresh;
     for (int layer = 0; layer < dilation; ++layer) {
-        fresh = growBand(*phi, layer == 0 ? nullptr : &fresh, reach, keep);
+        fresh = growBand(*phi, layer == 0 ? nullptr : &fresh, keep);
         if (fresh.empty()) break;
         evaluateBand(fresh, phi->background(), makeValue);
     }

@@ -279,20 +279,20 @@ public:
     class Reader {
     public:
         Reader(const LocalMaxima& m, PhiSampler& phiAt)
-            : mOwner(m), mAcc(m.mMaxima), mPhiAt(phiAt)
+            : mAcc(m.mMaxima), mPhiAt(phiAt), mTolerance(m.mTolerance)
         {
         }
         bool operator()(const Coord& c)
         {
             if (const auto* leaf = mAcc.probeConstLeaf(c)) return leaf->isValueOn(c);
             return isLocalMaximum([&](const Coord& n) { return mPhiAt.value(n); }, c,
-                                  mOwner.mTolerance);
+                                  mTolerance);
         }
 
     private:
-        const LocalMaxima& mOwner;
         tree::ValueAccessor<const BoolTree> mAcc;
         PhiSampler& mPhiAt;
+        float mTolerance;
     };
 
 private:

@@ -95,7 +95,8 @@ private:
     /// One layer: unknown faces with known neighbours take their mean. False if nothing changed.
     /// Every face reads the values and the known bits as the layer found them: the updates
     /// are gathered per leaf and applied after the pass (no copy of either tree per layer).
-    /// Leaves whose faces are all known (@a done) are skipped from then on.
+    /// Leaves whose faces are all known (@a done, in LeafManager order: the layers add no
+    /// voxels, so the order holds) are skipped from then on.
     static bool sweep(Vec3fTree& vel, KnownTree& known, std::vector<uint8_t>& done)
     {
         using Leaf = Vec3fTree::LeafNodeType;
