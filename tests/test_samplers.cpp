@@ -8,6 +8,7 @@
 #include "core/LeafBlock.h"
 #include "core/LeafMasks.h"
 #include "core/MacSampler.h"
+#include "core/Tiles.h"
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
 #include "levelset/Normalize.h"
@@ -22,6 +23,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -341,6 +343,89 @@ TEST(LeafCachedStencils, SparseClipEqualsOpenVdbsClipInValuesAndStates)
     EXPECT_GT(checked, 1000000u);
     EXPECT_EQ(differing, 0u);
     EXPECT_EQ(mine.activeVoxelCount(), theirs.activeVoxelCount());
+}
+
+/// The tile walk reads the nodes' tables, a value iterator steps through every slot: the same
+/// tiles (box, level, value, state) at every level, the root's included, and the same tree after
+/// rewriting the inside tiles' values beyond a box as OpenVDB's iterator would.
+TEST(LeafCachedStencils, TileWalkVisitsAndRewritesTheTilesOpenVdbsValueIteratorDoes)
+{
+    using openvdb::CoordBBox;
+    using openvdb::FloatTree;
+    using openvdb::Index;
+    auto phi = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+        4.0f, openvdb::Vec3f(0.3f, -0.2f, 0.1f), 0.1f, 3.0f);
+    openvdb::tools::signedFloodFill(phi->tree()); // inside tiles at the lower levels
+    FloatTree& tree = phi->tree();
+    tree.addTile(1, Coord(-96, 0, 0), -0.3f, false);
+    tree.addTile(1, Coord(-64, 8, 0), 0.7f, true);
+    tree.addTile(2, Coord(-4096 + 128, 0, 0), -0.2f, false);
+    tree.addTile(3, Coord(8192, 0, 0), -0.1f, false); // a root tile
+    tree.addTile(3, Coord(-8192, 0, 0), 0.4f, true);
+    struct Tile {
+        CoordBBox box;
+        Index level;
+        float value;
+        bool active;
+        bool operator<(const Tile& o) const { return box.min() < o.box.min(); }
+        bool operator==(const Tile& o) const
+        {
+            return box == o.box && level == o.level && value == o.value && active == o.active;
+        }
+    };
+    std::vector<Tile> theirs, mine;
+    auto it = tree.cbeginValueAll();
+    it.setMaxDepth(FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
+    for (; it; ++it) {
+        if (!it.isTileValue()) continue;
+        CoordBBox box;
+        it.getBoundingBox(box);
+        theirs.push_back({box, Index(FloatTree::RootNodeType::LEVEL - it.getDepth()), *it,
+                          it.isValueOn()});
+    }
+    forEachTile(
+        tree, [](float, bool) { return true; },
+        [&](const CoordBBox& box, Index level, float value, bool active) {
+            mine.push_back({box, level, value, active});
+        });
+    std::sort(theirs.begin(), theirs.end());
+    std::sort(mine.begin(), mine.end());
+    EXPECT_GT(theirs.size(), 30000u); // the top nodes' slots
+    size_t inside = 0;
+    for (const Tile& t : theirs) inside += t.value < 0 && t.level < 3;
+    EXPECT_GT(inside, 2u);
+    EXPECT_TRUE(mine == theirs);
+
+    const CoordBBox domain(Coord(-40), Coord(40));
+    FloatTree a(tree), b(tree);
+    auto off = b.beginValueOff();
+    off.setMaxDepth(FloatTree::ValueOffIter::LEAF_DEPTH - 1);
+    for (; off; ++off) {
+        if (!(*off < 0) || !off.isTileValue()) continue;
+        CoordBBox box;
+        off.getBoundingBox(box);
+        if (!domain.hasOverlap(box)) off.setValue(9.0f);
+    }
+    replaceTileValues(
+        a, [](float value, bool active) { return !active && value < 0; },
+        [&](const CoordBBox& box, float) {
+            return domain.hasOverlap(box) ? std::nullopt : std::optional<float>(9.0f);
+        });
+    std::vector<Tile> after[2];
+    for (int k = 0; k < 2; ++k)
+        forEachTile(
+            k == 0 ? a : b, [](float, bool) { return true; },
+            [&](const CoordBBox& box, Index level, float value, bool active) {
+                after[k].push_back({box, level, value, active});
+            });
+    std::sort(after[0].begin(), after[0].end());
+    std::sort(after[1].begin(), after[1].end());
+    EXPECT_TRUE(after[0] == after[1]);
+    size_t rewritten = 0;
+    for (const Tile& t : after[0]) rewritten += t.value == 9.0f;
+    EXPECT_GT(rewritten, 2u);
+    EXPECT_EQ(a.leafCount(), tree.leafCount());
+    EXPECT_TRUE(a.hasSameTopology(b));
 }
 
 /// A sphere moved 2.6 cells in one semi-Lagrangian step: the band grows only where the

@@ -2,6 +2,7 @@
 #include "core/Fields.h"
 #include "core/LeafMasks.h"
 #include "core/SparseClip.h"
+#include "core/Tiles.h"
 
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/Morphology.h>
@@ -37,12 +38,11 @@ BoolTree::Ptr levelSetInterior(const FloatTree& tree, float iso)
     // As sdfInteriorMask: an iso at or above the background would be everywhere.
     iso = std::min(iso, tree.background() - math::Tolerance<float>::value());
     auto mask = std::make_shared<BoolTree>(false);
-    auto tile = tree.cbeginValueAll();
-    tile.setMaxDepth(FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
-    for (; tile; ++tile)
-        if (tile.isTileValue() && *tile < iso)
-            mask->addTile(Index(FloatTree::RootNodeType::LEVEL - tile.getDepth()), tile.getCoord(),
-                          true, true);
+    forEachTile(
+        tree, [&](float value, bool) { return value < iso; },
+        [&](const CoordBBox& box, Index level, float, bool) {
+            mask->addTile(level, box.min(), true, true);
+        });
     tree::LeafManager<const FloatTree> leaves(tree);
     std::vector<std::unique_ptr<BoolTree::LeafNodeType>> inside(leaves.leafCount());
     leaves.foreach([&](const FloatTree::LeafNodeType& leaf, size_t n) {

@@ -12,37 +12,11 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include "core/Tiles.h"
+
 #include <vector>
 
 namespace spindrift {
-
-namespace detail {
-
-/// Append the tiles of @a node and its internal children that reach outside @a keep and hold
-/// something other than inactive background. A node wholly inside @a keep holds none.
-template<typename NodeT, typename ValueT, typename TileT>
-void collectTilesOutside(const NodeT& node, const openvdb::CoordBBox& keep,
-                         const ValueT& background, std::vector<TileT>& tiles)
-{
-    using namespace openvdb;
-    if (keep.isInside(node.getNodeBoundingBox())) return;
-    const auto* table = node.getTable();
-    for (Index n = 0; n < NodeT::NUM_VALUES; ++n) {
-        if (node.isChildMaskOn(n)) {
-            if constexpr (NodeT::LEVEL > 1)
-                collectTilesOutside(*table[n].getChild(), keep, background, tiles);
-            continue;
-        }
-        const ValueT& value = table[n].getValue();
-        const bool active = node.isValueMaskOn(n);
-        if (!active && math::isExactlyEqual(value, background)) continue;
-        const CoordBBox box =
-            CoordBBox::createCube(node.offsetToGlobalCoord(n), NodeT::ChildNodeType::DIM);
-        if (!keep.isInside(box)) tiles.push_back({box, value, active});
-    }
-}
-
-} // namespace detail
 
 /// Set every value of @a tree outside @a keep to the inactive background.
 template<typename TreeT>
@@ -59,17 +33,16 @@ void clipSparse(TreeT& tree, const openvdb::CoordBBox& keep)
         bool active;
     };
     std::vector<Tile> tiles;
-    // The tree's own tables, not a value iterator: a tree's top nodes hold 32768 and 4096 tile
-    // slots each, and the iterator's per-slot cost was most of a clip.
-    const auto& root = tree.root();
-    for (auto it = root.cbeginValueAll(); it; ++it) {
-        if (!it.isValueOn() && math::isExactlyEqual(*it, background)) continue;
-        const CoordBBox box =
-            CoordBBox::createCube(it.getCoord(), TreeT::RootNodeType::ChildNodeType::DIM);
-        if (!keep.isInside(box)) tiles.push_back({box, *it, it.isValueOn()});
-    }
-    for (auto it = root.cbeginChildOn(); it; ++it)
-        detail::collectTilesOutside(*it, keep, background, tiles);
+    // Nodes wholly inside keep hold none.
+    forEachTile(
+        tree,
+        [&](const ValueT& value, bool active) {
+            return active || !math::isExactlyEqual(value, background);
+        },
+        [&](const CoordBBox& box, Index, const ValueT& value, bool active) {
+            if (!keep.isInside(box)) tiles.push_back({box, value, active});
+        },
+        [&](const CoordBBox& node) { return !keep.isInside(node); });
     for (const Tile& t : tiles) {
         tree.fill(t.box, background, false);  // the whole tile: stays a tile
         CoordBBox part = t.box;

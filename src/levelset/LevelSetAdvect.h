@@ -13,6 +13,7 @@
 
 #include "core/LeafBlock.h"
 #include "core/LeafMasks.h"
+#include "core/Tiles.h"
 #include "core/LeafStencil.h"
 #include "core/SparseClip.h"
 #include "levelset/Normalize.h"
@@ -28,6 +29,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 
 namespace spindrift {
 
@@ -82,14 +84,11 @@ inline void outsideBeyond(openvdb::FloatTree& tree, const openvdb::CoordBBox& do
 {
     using namespace openvdb;
     const float background = tree.background();
-    auto it = tree.beginValueOff();
-    it.setMaxDepth(FloatTree::ValueOffIter::LEAF_DEPTH - 1);
-    for (; it; ++it) {
-        if (!(*it < 0) || !it.isTileValue()) continue;
-        CoordBBox box;
-        it.getBoundingBox(box);
-        if (!domain.hasOverlap(box)) it.setValue(background);
-    }
+    replaceTileValues(
+        tree, [](float value, bool active) { return !active && value < 0; },
+        [&](const CoordBBox& box, float) {
+            return domain.hasOverlap(box) ? std::nullopt : std::optional<float>(background);
+        });
 }
 
 /// Give every inactive voxel beyond @a domain, in the leaves that straddle its sides, the sign of
@@ -145,15 +144,11 @@ inline void clearFalseInsideTiles(openvdb::FloatTree& tree, const openvdb::Coord
     for (int pass = 0; pass < 64; ++pass) {
         struct Tile { CoordBBox box; Index level; };
         std::vector<Tile> tiles;
-        auto it = tree.cbeginValueOff();
-        it.setMaxDepth(FloatTree::ValueOffCIter::LEAF_DEPTH - 1);
-        for (; it; ++it) {
-            if (!it.isTileValue() || !(*it < 0)) continue;
-            CoordBBox box;
-            it.getBoundingBox(box);
-            if (!domain.hasOverlap(box)) continue;
-            tiles.push_back({box, Index(FloatTree::RootNodeType::LEVEL - it.getDepth())});
-        }
+        forEachTile(
+            tree, [](float value, bool active) { return !active && value < 0; },
+            [&](const CoordBBox& box, Index level, float, bool) {
+                if (domain.hasOverlap(box)) tiles.push_back({box, level});
+            });
         if (tiles.empty()) return;
         std::vector<uint8_t> outside(tiles.size(), 0);
         tbb::parallel_for(size_t(0), tiles.size(), [&](size_t n) {
