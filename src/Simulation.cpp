@@ -268,7 +268,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
             stats.maxCfl, std::max(maxVelocity(*mState.velocity), maxSprayVelocity()) * dt / dx);
 
         SubstepDiagnostics diag;
-        StepContext ctx{mScene, dt, diag};
+        StepContext ctx{mScene, dt, diag, dt >= timeLeft};
         for (size_t i = 0; i < mStages.size(); ++i) {
             const auto t0 = Clock::now();
             mStages[i]->run(mState, ctx);

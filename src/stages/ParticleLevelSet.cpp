@@ -163,7 +163,12 @@ public:
                         uint64_t(frameEnd), solid);
             s.lastReseedFrame = frameEnd;
         }
-        p.sortByLeaf(*s.xform);
+        // Sorted for the cache and the checkpoint at a frame's end. Between, the markers stay
+        // grouped by the leaf they were sorted into (compaction keeps the order, seeds arrive
+        // leaf by leaf), and nothing reads their order but the leaf-cached samplers, whose
+        // blocks' halos serve markers a cell or two away: the results are the same, and a
+        // sort per substep cost more than the samplers' extra misses.
+        if (ctx.endsFrame) p.sortByLeaf(*s.xform);
     }
 
 private:

@@ -18,6 +18,7 @@ struct StepContext {
     const Scene& scene;
     double dt = 0;          ///< substep length (s)
     SubstepDiagnostics& diag;
+    bool endsFrame = false; ///< the substep's end is the frame's
 };
 
 class Stage {
