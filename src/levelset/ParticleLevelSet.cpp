@@ -177,7 +177,8 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
     }
 }
 
-size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const FloatGrid* solid)
+size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const FloatGrid* solid,
+                                 MarkerPhi* read)
 {
     std::optional<Accessor> solidAcc;
     if (solid) solidAcc.emplace(solid->tree());
@@ -187,12 +188,19 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     // Finding the escaped markers is the costly part (one phi sample per marker): in parallel.
     // The few escaped ones then merge their spheres serially, in particle order.
     std::vector<uint8_t> isEscaped(p.size(), 0);
+    if (read) {
+        read->phi.resize(p.size());
+        read->size = p.size();
+        read->stale = std::make_shared<BoolTree>(false);
+    }
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
         PhiSampler phiAt(phi.tree()); // the markers are sorted by leaf
-        for (size_t i = r.begin(); i != r.end(); ++i)
-            isEscaped[i] = isMarker(p.kind[i]) &&
-                           -sideOf(p.kind[i]) * phiAt(toIndex(Vec3d(p.position[i]))) >
-                               p.radius[i];
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            if (!isMarker(p.kind[i])) continue;
+            const float d = phiAt(toIndex(Vec3d(p.position[i])));
+            if (read) read->phi[i] = d;
+            isEscaped[i] = -sideOf(p.kind[i]) * d > p.radius[i];
+        }
     });
     std::unordered_map<Coord, std::pair<float, float>> touched;
     Accessor acc(phi.tree());
@@ -217,8 +225,15 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
                 }
     }
     auto write = phi.getAccessor();
-    for (const auto& [c, pm] : touched)
+    std::optional<tree::ValueAccessor<BoolTree>> stale;
+    if (read) stale.emplace(*read->stale);
+    for (const auto& [c, pm] : touched) {
         write.setValueOnly(c, std::abs(pm.first) <= std::abs(pm.second) ? pm.first : pm.second);
+        // The stencils (floor(x) to floor(x) + 1) that hold c.
+        if (stale)
+            for (int d = 0; d < 8; ++d)
+                stale->setValueOn(c.offsetBy(-(d & 1), -((d >> 1) & 1), -((d >> 2) & 1)));
+    }
     return escaped;
 }
 
@@ -333,8 +348,10 @@ struct SettleCounts {
 /// running each rule as its own pass over all particles, in the order of SettleRules.
 SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
                     const SettleRules& rules,
-                    const std::function<Vec3f(const Vec3f&)>* sampleVelocity, RemovalLog* log)
+                    const std::function<Vec3f(const Vec3f&)>* sampleVelocity, RemovalLog* log,
+                    const MarkerPhi* known = nullptr)
 {
+    if (known && known->size != p.size()) known = nullptr;
     const math::Transform& xform = phi.transform();
     const WorldToIndex toIndex(xform);
     const double dx = xform.voxelSize()[0];
@@ -356,9 +373,13 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
         if (maxima) isLocalMax.emplace(*maxima, phiAt);
         std::optional<Accessor> solidAcc;
         if (rules.solid) solidAcc.emplace(rules.solid->tree());
+        std::optional<tree::ValueAccessor<const BoolTree>> stale;
+        if (known) stale.emplace(*known->stale);
         for (size_t i = r.begin(); i != r.end(); ++i) {
             const Vec3d ijk = toIndex(Vec3d(p.position[i]));
-            const float d = phiAt(ijk);
+            const float d = known && isMarker(p.kind[i]) && !stale->isValueOn(floorCoord(ijk))
+                                ? known->phi[i]
+                                : phiAt(ijk);
             const float side = sideOf(p.kind[i]);
             if (rules.radii && isMarker(p.kind[i])) p.radius[i] = std::clamp(side * d, rMin, rMax);
             if (rules.localMaxima && p.kind[i] == ParticleKind::Positive &&
@@ -429,13 +450,13 @@ std::pair<size_t, size_t> removeAndReincorporate(
 std::pair<size_t, size_t> settleMarkers(
     const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
     const std::function<Vec3f(const Vec3f&)>& sampleVelocity, RemovalLog* log,
-    const BBoxd& domain, const FloatGrid* solid)
+    const BBoxd& domain, const FloatGrid* solid, const MarkerPhi* known)
 {
     SettleRules rules;
     rules.radii = rules.localMaxima = rules.removal = rules.far = true;
     rules.domain = &domain;
     rules.solid = solid;
-    const SettleCounts n = settle(phi, p, s, rules, &sampleVelocity, log);
+    const SettleCounts n = settle(phi, p, s, rules, &sampleVelocity, log, known);
     return {n.removed, n.rejoined};
 }
 

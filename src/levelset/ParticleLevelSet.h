@@ -44,11 +44,22 @@ void seedMarkers(const openvdb::FloatGrid& phi, const openvdb::CoordBBox& cells,
                  ParticleSet& particles, const PlsSettings& s, uint64_t seed,
                  const openvdb::FloatGrid* solid = nullptr);
 
+/// phi at each marker as a correction pass read it, and where the pass then changed phi: a
+/// later read of the same markers (settleMarkers) takes a marker's value from here unless its
+/// sample's stencil holds a changed cell, and gets the same bits as a fresh sample.
+struct MarkerPhi {
+    std::vector<float> phi;      ///< per particle; markers only (other kinds are not sampled)
+    openvdb::BoolTree::Ptr stale; ///< on at floor(x) for every x whose stencil holds a changed cell
+    size_t size = 0;             ///< the particle count it was taken for
+};
+
 /// One pass of escaped-marker error correction (union of spheres, min-magnitude merge).
 /// Returns the number of escaped markers that corrected phi.
 /// Cells inside @a solid are left alone (the liquid's phi there is not a surface).
+/// With @a read, records phi at each marker before the correction and the stencils it changed.
 size_t correctWithEscapedMarkers(openvdb::FloatGrid& phi, const ParticleSet& particles,
-                                 const openvdb::FloatGrid* solid = nullptr);
+                                 const openvdb::FloatGrid* solid = nullptr,
+                                 MarkerPhi* read = nullptr);
 
 /// Reinitialise phi to |grad phi| = 1 on its band, trim it and flood the interior signs.
 void reinitialize(openvdb::FloatGrid& phi, const openvdb::CoordBBox* domain = nullptr);
@@ -80,10 +91,12 @@ std::pair<size_t, size_t> removeAndReincorporate(
 /// adjustRadii, deleteAtLocalMaxima, removeAndReincorporate, deleteFarAndSurplus (no surplus)
 /// and deleteOutside, in that order. phi does not change between them, so the result is theirs
 /// exactly. Returns (removed, reincorporated).
+/// @a known: the last correction's reads of these particles (phi since unchanged but by it).
 std::pair<size_t, size_t> settleMarkers(
     const openvdb::FloatGrid& phi, ParticleSet& particles, const PlsSettings& s,
     const std::function<openvdb::Vec3f(const openvdb::Vec3f&)>& sampleVelocity,
-    RemovalLog* log, const openvdb::BBoxd& domain, const openvdb::FloatGrid* solid);
+    RemovalLog* log, const openvdb::BBoxd& domain, const openvdb::FloatGrid* solid,
+    const MarkerPhi* known = nullptr);
 
 /// Delete markers farther than the band (+1 cell) from the interface, and surplus markers of
 /// over-full cells (the deepest first); delete every particle outside @a domain or inside @a

@@ -132,7 +132,8 @@ public:
         correctWithEscapedMarkers(phi, p, solid);
         const CoordBBox cells = s.cellBox();
         reinitialize(phi, &cells);
-        correctWithEscapedMarkers(phi, p, solid);
+        MarkerPhi read; // settle's phi at the markers, but where the correction changed it
+        correctWithEscapedMarkers(phi, p, solid, &read);
         const Vec3fGrid& mac = *s.velocity;
         RemovalLog log;
         const SpraySpec& spray = ctx.scene.spray;
@@ -141,7 +142,7 @@ public:
         const BBoxd domain(s.xform->indexToWorld(Vec3d(-0.5)),
                            s.xform->indexToWorld(s.cells.asVec3d() - Vec3d(0.5)));
         const auto sampleVelocity = [&mac](const Vec3f& x) { return MacSampler(mac)(x); };
-        settleMarkers(phi, p, mSettings, sampleVelocity, &log, domain, solid);
+        settleMarkers(phi, p, mSettings, sampleVelocity, &log, domain, solid, &read);
         if (sph::removedBecomeSph(spray)) {
             // The SPH particles are their own set: the same rules over it (reincorporation, the
             // domain), then this step's removed negatives join it and rejoined spray leaves it.
