@@ -537,6 +537,58 @@ TEST(ParticleLevelSet, SettlingInOnePassEqualsTheRulesRunOneAfterAnother)
     EXPECT_FALSE(seqLog.removedNegative.empty());
 }
 
+/// settle takes phi at a marker from the correction's own read unless the correction changed a
+/// cell of that marker's stencil: the same particles, bit for bit, as sampling phi afresh, with
+/// markers on both sides of that rule.
+TEST(ParticleLevelSet, SettlingOnTheCorrectionsReadsEqualsSamplingAfresh)
+{
+    const double dx = 1.0 / 32, r = 0.25;
+    const auto xform = openvdb::math::Transform::createLinearTransform(dx);
+    const Vec3d centre(0.5);
+    auto phi = levelSetFromSdf([&](const Vec3d& p) { return (p - centre).length() - r; },
+                               openvdb::BBoxd(centre - Vec3d(r), centre + Vec3d(r)), *xform, 6.0);
+    PlsSettings settings;
+    settings.particlesPerCell = 8;
+    ParticleSet p;
+    seedMarkers(*phi, openvdb::CoordBBox(Coord(0), Coord(31)), p, settings, 5);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> jitter(float(-1.5 * dx), float(1.5 * dx));
+    for (size_t i = 0; i < p.size(); ++i) {
+        if (i % 3 == 0) p.position[i] += Vec3f(jitter(rng), jitter(rng), jitter(rng));
+        if (i % 29 == 0) p.kind[i] = ParticleKind::Spray;
+    }
+    const openvdb::BBoxd domain(Vec3d(0.0), Vec3d(1.0));
+    auto velocity = [](const Vec3f& x) { return Vec3f(1, 2, 3) + x; };
+    auto phiRead = phi->deepCopy(), phiFresh = phi->deepCopy();
+    ParticleSet withRead = p, fresh = p;
+    MarkerPhi read;
+    const size_t escaped = correctWithEscapedMarkers(*phiRead, withRead, nullptr, &read);
+    EXPECT_EQ(correctWithEscapedMarkers(*phiFresh, fresh), escaped);
+    EXPECT_GT(escaped, 100u);
+    // Markers whose stencil the correction changed, and markers whose it did not.
+    size_t stale = 0, kept = 0;
+    openvdb::tree::ValueAccessor<const openvdb::BoolTree> acc(*read.stale);
+    for (size_t i = 0; i < p.size(); ++i) {
+        if (!isMarker(p.kind[i])) continue;
+        const bool s = acc.isValueOn(floorCoord(xform->worldToIndex(Vec3d(p.position[i]))));
+        stale += s;
+        kept += !s;
+    }
+    EXPECT_GT(stale, 100u);
+    EXPECT_GT(kept, 1000u);
+    RemovalLog logRead, logFresh;
+    EXPECT_EQ(settleMarkers(*phiRead, withRead, settings, velocity, &logRead, domain, nullptr,
+                            &read),
+              settleMarkers(*phiFresh, fresh, settings, velocity, &logFresh, domain, nullptr));
+    ASSERT_EQ(withRead.size(), fresh.size());
+    EXPECT_LT(fresh.size(), p.size());
+    EXPECT_EQ(withRead.id, fresh.id);
+    EXPECT_EQ(withRead.kind, fresh.kind);
+    EXPECT_EQ(withRead.radius, fresh.radius);
+    EXPECT_EQ(withRead.velocity, fresh.velocity);
+    EXPECT_EQ(logRead.removedNegative.size(), logFresh.removedNegative.size());
+}
+
 TEST(ParticleLevelSet, SurplusDeletionKeepsTheSameMarkersWhateverTheirStorageOrder)
 {
     // Two seedings of a sphere's band fill every cell to twice the limit. Radii set from phi make
