@@ -7,6 +7,8 @@
 
 #include <openvdb/tools/Interpolation.h>
 
+#include "core/LeafStencil.h"
+
 namespace spindrift {
 
 /// Narrow-band half width of the liquid and collider level sets, in voxels.
@@ -80,6 +82,30 @@ inline double sampleWetness(double phiCells)
     const double w = 0.5 - phiCells / kSampleRamp;
     return w <= 0.0 ? 0.0 : (w >= 1.0 ? 1.0 : w);
 }
+/// The sub-samples' offsets from a cell's centre, per axis: the trilinear octant (0 below the
+/// centre, 1 above) and the fraction across it. ijk + offset - ijk is the offset exactly (it
+/// has 7 fractional bits, a double holds ijk's 31 integer bits and 22 more), so the offsets are
+/// the same for every cell and tabled once.
+struct SubSampleOffsets {
+    int octant[kSubSamples][3];
+    double fraction[kSubSamples][3];
+};
+inline const SubSampleOffsets& subSampleOffsets()
+{
+    static const SubSampleOffsets table = [] {
+        SubSampleOffsets t{};
+        for (int i = 0; i < kSubSamples; ++i) {
+            const openvdb::Vec3d n(i, (19 * i) % kSubSamples, (41 * i) % kSubSamples);
+            for (int d = 0; d < 3; ++d) {
+                const double o = (n[d] + 0.5) / kSubSamples - 0.5; // in (-1/2, 1/2)
+                t.octant[i][d] = o < 0 ? 0 : 1;
+                t.fraction[i][d] = o < 0 ? o + 1 : o;
+            }
+        }
+        return t;
+    }();
+    return table;
+}
 template<typename F>
 void forEachSubSample(const openvdb::Coord& ijk, F&& f)
 {
@@ -99,21 +125,16 @@ double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
     const float centre = phi.getValue(ijk);
     if (centre >= dx) return 0.0;
     if (centre <= -dx) return 1.0;
-    // The cell spans the eight trilinear octants around its centre: read the 27 values once.
+    // The cell spans the eight trilinear octants around its centre: read the 27 values once
+    // (from the leaf's buffer when they lie in one leaf).
     float v[3][3][3];
-    for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b)
-            for (int c = 0; c < 3; ++c) v[a][b][c] = phi.getValue(ijk.offsetBy(a - 1, b - 1, c - 1));
+    fetchBlock<3>(phi, ijk.offsetBy(-1), v);
     const double invDx = 1.0 / dx;
     double wet = 0;
-    forEachSubSample(ijk, [&](const openvdb::Vec3d& x) {
-        int lo[3];
-        double t[3];
-        for (int d = 0; d < 3; ++d) {
-            const double o = x[d] - ijk[d];  // in (-1/2, 1/2)
-            lo[d] = o < 0 ? 0 : 1;
-            t[d] = o < 0 ? o + 1 : o;
-        }
+    const SubSampleOffsets& table = subSampleOffsets();
+    for (int s = 0; s < kSubSamples; ++s) {
+        const int* lo = table.octant[s];
+        const double* t = table.fraction[s];
         auto at = [&](int i, int j, int k) { return double(v[lo[0] + i][lo[1] + j][lo[2] + k]); };
         const double x00 = at(0, 0, 0) + t[2] * (at(0, 0, 1) - at(0, 0, 0));
         const double x01 = at(0, 1, 0) + t[2] * (at(0, 1, 1) - at(0, 1, 0));
@@ -121,7 +142,7 @@ double cellLiquidFraction(AccessorT& phi, const openvdb::Coord& ijk, double dx)
         const double x11 = at(1, 1, 0) + t[2] * (at(1, 1, 1) - at(1, 1, 0));
         const double y0 = x00 + t[1] * (x01 - x00), y1 = x10 + t[1] * (x11 - x10);
         wet += sampleWetness((y0 + t[0] * (y1 - y0)) * invDx);
-    });
+    }
     return wet / kSubSamples;
 }
 
