@@ -82,11 +82,12 @@ inline double sampleWetness(double phiCells)
     const double w = 0.5 - phiCells / kSampleRamp;
     return w <= 0.0 ? 0.0 : (w >= 1.0 ? 1.0 : w);
 }
-/// The sub-samples' offsets from a cell's centre, per axis: the trilinear octant (0 below the
-/// centre, 1 above) and the fraction across it. ijk + offset - ijk is the offset exactly (it
-/// has 7 fractional bits, a double holds ijk's 31 integer bits and 22 more), so the offsets are
-/// the same for every cell and tabled once.
+/// The sub-samples' offsets from a cell's centre, and per axis the trilinear octant (0 below
+/// the centre, 1 above) and the fraction across it. ijk + offset is exact (an offset has 7
+/// fractional bits, a double holds ijk's 31 integer bits and 22 more), so every cell's
+/// sub-samples and fractions come from this one table.
 struct SubSampleOffsets {
+    openvdb::Vec3d offset[kSubSamples];
     int octant[kSubSamples][3];
     double fraction[kSubSamples][3];
 };
@@ -96,8 +97,9 @@ inline const SubSampleOffsets& subSampleOffsets()
         SubSampleOffsets t{};
         for (int i = 0; i < kSubSamples; ++i) {
             const openvdb::Vec3d n(i, (19 * i) % kSubSamples, (41 * i) % kSubSamples);
+            t.offset[i] = (n + 0.5) / kSubSamples - 0.5; // in (-1/2, 1/2)
             for (int d = 0; d < 3; ++d) {
-                const double o = (n[d] + 0.5) / kSubSamples - 0.5; // in (-1/2, 1/2)
+                const double o = t.offset[i][d];
                 t.octant[i][d] = o < 0 ? 0 : 1;
                 t.fraction[i][d] = o < 0 ? o + 1 : o;
             }
@@ -109,9 +111,8 @@ inline const SubSampleOffsets& subSampleOffsets()
 template<typename F>
 void forEachSubSample(const openvdb::Coord& ijk, F&& f)
 {
-    for (int i = 0; i < kSubSamples; ++i)
-        f(ijk.asVec3d() + (openvdb::Vec3d(i, (19 * i) % kSubSamples, (41 * i) % kSubSamples) +
-                           0.5) / kSubSamples - 0.5);
+    const SubSampleOffsets& table = subSampleOffsets();
+    for (int i = 0; i < kSubSamples; ++i) f(ijk.asVec3d() + table.offset[i]);
 }
 
 /// Fraction of cell @a ijk where the trilinear interpolant of phi is negative, from its 64

@@ -27,11 +27,10 @@ void forEachTileIn(NodeT& node, Want& want, Fn& fn, Enter& enter)
     for (Index n = 0; n < NodeT::NUM_VALUES; ++n) {
         if (node.isChildMaskOn(n)) {
             if constexpr (NodeT::LEVEL > 1) {
-                auto* child = table[n].getChild();
-                if constexpr (std::is_const_v<NodeT>)
-                    forEachTileIn(*static_cast<const std::remove_pointer_t<decltype(child)>*>(child),
-                                  want, fn, enter);
-                else forEachTileIn(*child, want, fn, enter);
+                using ChildT = typename std::remove_const_t<NodeT>::ChildNodeType;
+                std::conditional_t<std::is_const_v<NodeT>, const ChildT, ChildT>& child =
+                    *table[n].getChild();
+                forEachTileIn(child, want, fn, enter);
             }
             continue;
         }
@@ -42,6 +41,13 @@ void forEachTileIn(NodeT& node, Want& want, Fn& fn, Enter& enter)
            CoordBBox::createCube(node.offsetToGlobalCoord(n), NodeT::ChildNodeType::DIM),
            value, active);
     }
+}
+
+/// The box of the root's tile at @a origin.
+template<typename TreeT>
+openvdb::CoordBBox rootTileBox(const openvdb::Coord& origin)
+{
+    return openvdb::CoordBBox::createCube(origin, TreeT::RootNodeType::ChildNodeType::DIM);
 }
 
 } // namespace detail
@@ -58,8 +64,8 @@ void forEachTile(const TreeT& tree, Want&& want, Fn&& fn, Enter&& enter)
     const auto& root = tree.root();
     for (auto it = root.cbeginValueAll(); it; ++it)
         if (want(*it, it.isValueOn()))
-            fn(CoordBBox::createCube(it.getCoord(), TreeT::RootNodeType::ChildNodeType::DIM),
-               Index(TreeT::RootNodeType::LEVEL), *it, it.isValueOn());
+            fn(detail::rootTileBox<TreeT>(it.getCoord()), Index(TreeT::RootNodeType::LEVEL), *it,
+               it.isValueOn());
     auto inNode = [&](const auto& node, Index, const CoordBBox& box, const auto& value,
                       bool active) {
         fn(box, Index(std::decay_t<decltype(node)>::LEVEL), value, active);
@@ -85,9 +91,7 @@ void replaceTileValues(TreeT& tree, Want&& want, Replace&& replace)
     std::vector<RootTile> rootTiles;
     for (auto it = root.cbeginValueAll(); it; ++it)
         if (want(*it, it.isValueOn()))
-            if (const auto v = replace(CoordBBox::createCube(
-                                           it.getCoord(), TreeT::RootNodeType::ChildNodeType::DIM),
-                                       *it))
+            if (const auto v = replace(detail::rootTileBox<TreeT>(it.getCoord()), *it))
                 rootTiles.push_back({it.getCoord(), *v, it.isValueOn()});
     for (const RootTile& t : rootTiles) root.addTile(t.origin, t.value, t.active);
     auto inNode = [&](auto& node, Index n, const CoordBBox& box, const ValueT& value,

@@ -190,7 +190,6 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     std::vector<uint8_t> isEscaped(p.size(), 0);
     if (read) {
         read->phi.resize(p.size());
-        read->size = p.size();
         read->stale = std::make_shared<BoolTree>(false);
     }
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
@@ -351,7 +350,7 @@ SettleCounts settle(const FloatGrid& phi, ParticleSet& p, const PlsSettings& s,
                     const std::function<Vec3f(const Vec3f&)>* sampleVelocity, RemovalLog* log,
                     const MarkerPhi* known = nullptr)
 {
-    if (known && known->size != p.size()) known = nullptr;
+    if (known && known->phi.size() != p.size()) known = nullptr; // taken of another set
     const math::Transform& xform = phi.transform();
     const WorldToIndex toIndex(xform);
     const double dx = xform.voxelSize()[0];

@@ -48,9 +48,8 @@ void seedMarkers(const openvdb::FloatGrid& phi, const openvdb::CoordBBox& cells,
 /// later read of the same markers (settleMarkers) takes a marker's value from here unless its
 /// sample's stencil holds a changed cell, and gets the same bits as a fresh sample.
 struct MarkerPhi {
-    std::vector<float> phi;      ///< per particle; markers only (other kinds are not sampled)
+    std::vector<float> phi;       ///< per particle; markers only (other kinds are not sampled)
     openvdb::BoolTree::Ptr stale; ///< on at floor(x) for every x whose stencil holds a changed cell
-    size_t size = 0;             ///< the particle count it was taken for
 };
 
 /// One pass of escaped-marker error correction (union of spheres, min-magnitude merge).
