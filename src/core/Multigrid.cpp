@@ -55,82 +55,143 @@ struct NoInit : std::allocator<T> {
 template<typename T>
 using Buffer = std::vector<T, NoInit<T>>;
 
-/// One level: its operator in CSR form (diagonal first in each row), its cells, and the
-/// aggregate each cell belongs to on the next level.
+/// Rows in blocks of this many for the two-pass parallel prefix sums and partitions.
+constexpr size_t kBlock = 4096;
+
+/// offsets[k + 1] = offsets[k] + size(k) for k < n, offsets[0] = 0: each block's sum in
+/// parallel, the blocks' totals added in order, then each block's offsets in parallel.
+template<typename SizeOf>
+void prefixSum(Buffer<Index32>& offsets, size_t n, const SizeOf& size)
+{
+    offsets.resize(n + 1);
+    const size_t blocks = (n + kBlock - 1) / kBlock;
+    std::vector<Index32> blockStart(blocks + 1, 0);
+    tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
+        Index32 sum = 0;
+        for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i) sum += size(i);
+        blockStart[k + 1] = sum;
+    });
+    for (size_t k = 0; k < blocks; ++k) blockStart[k + 1] += blockStart[k];
+    offsets[0] = 0;
+    tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
+        Index32 at = blockStart[k];
+        for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i)
+            offsets[i + 1] = (at += size(i));
+    });
+}
+
+/// One level. Its rows are stored red first, then black (by the parity of the cell's i + j +
+/// k), each colour in the order the level was built ("build order": the PCG's rows on the
+/// finest level, the aggregates' numbering below). A half-sweep then streams one contiguous
+/// half of the matrix and vectors instead of every other row of all of them. Each row keeps
+/// its entries in build order, so every sum is taken in the same order as over unpermuted
+/// rows: the cycle's arithmetic does not depend on the storage order.
 struct Level {
     size_t n = 0;
+    size_t reds = 0;         ///< rows [0, reds) are red, [reds, n) black
     Buffer<Index32> start;   ///< n + 1 row offsets
-    Buffer<Index32> column;
+    Buffer<Index32> column;  ///< stored rows
     Buffer<double> value;
     Buffer<double> invDiag;
-    std::vector<Coord> cell; ///< cell of each unknown (index space of this level)
-    Buffer<Index32> red, black;
-    Buffer<Index32> parent;  ///< row on the next level (empty on the coarsest)
-    Buffer<Index32> childStart, children; ///< rows of the level above, by aggregate
-    Buffer<double> x, b, r;  ///< work vectors (x is zeroed where a cycle starts)
+    std::vector<Coord> cell; ///< cell of each unknown (index space of this level), build order
+    Buffer<Index32> order;   ///< build-order row of each stored row
+    Buffer<Index32> rank;    ///< stored row of each build-order row
+    Buffer<Index32> aggregate; ///< next level's build-order row of each build-order row
+    Buffer<Index32> parent;  ///< next level's stored row of each stored row (empty on the coarsest)
+    Buffer<Index32> childStart, children; ///< stored rows, by the next level's stored row
+    Buffer<double> x, b, r;  ///< work vectors, stored order (r: the residual before restriction)
     Buffer<Index32> scratchColumn; ///< the Galerkin product's fixed-width rows
     Buffer<double> scratchValue;
 
-    void finish()
+    /// order and rank from the cells' colours, in two parallel passes over blocks.
+    void colour()
     {
-        invDiag.resize(n);
-        // The colours' row lists in ascending order, in two parallel passes over blocks.
-        constexpr size_t kBlock = 4096;
         const size_t blocks = (n + kBlock - 1) / kBlock;
         std::vector<size_t> redAt(blocks + 1, 0), blackAt(blocks + 1, 0);
         auto isBlack = [&](size_t i) { return ((cell[i].x() + cell[i].y() + cell[i].z()) & 1) != 0; };
         tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
-            size_t reds = 0;
-            for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i) {
-                invDiag[i] = 1.0 / value[start[i]];
-                reds += isBlack(i) ? 0 : 1;
-            }
-            redAt[k + 1] = reds;
-            blackAt[k + 1] = std::min(n, (k + 1) * kBlock) - k * kBlock - reds;
+            size_t r = 0;
+            const size_t end = std::min(n, (k + 1) * kBlock);
+            for (size_t i = k * kBlock; i < end; ++i) r += isBlack(i) ? 0 : 1;
+            redAt[k + 1] = r;
+            blackAt[k + 1] = end - k * kBlock - r;
         });
         for (size_t k = 0; k < blocks; ++k) {
             redAt[k + 1] += redAt[k];
             blackAt[k + 1] += blackAt[k];
         }
-        red.resize(redAt.back());
-        black.resize(blackAt.back());
+        reds = redAt.back();
+        order.resize(n);
+        rank.resize(n);
         tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
-            size_t nr = redAt[k], nb = blackAt[k];
-            for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i)
-                (isBlack(i) ? black[nb++] : red[nr++]) = Index32(i);
+            size_t nr = redAt[k], nb = reds + blackAt[k];
+            for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i) {
+                const size_t at = isBlack(i) ? nb++ : nr++;
+                order[at] = Index32(i);
+                rank[i] = Index32(at);
+            }
+        });
+    }
+
+    void finish()
+    {
+        invDiag.resize(n);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& rg) {
+            for (size_t i = rg.begin(); i != rg.end(); ++i) invDiag[i] = 1.0 / value[start[i]];
         });
         x.resize(n);
         b.resize(n);
         r.resize(n);
     }
 
-    /// One Gauss-Seidel pass over the rows of one colour: they share no entry, so in parallel.
-    void relax(const Buffer<Index32>& rows)
+    /// One Gauss-Seidel pass over the rows [begin, end) of one colour: they share no entry, so
+    /// in parallel. With @a in, each row's right-hand side is first gathered from it, and with
+    /// @a out its new value scattered to it (the finest level's b and x are the PCG's r and z,
+    /// in the PCG's order). With @a res, each row's residual after its update goes there, read
+    /// while the row is in cache: a pass of one colour reads only the other colour, so it is
+    /// the residual that a separate pass would compute.
+    void relax(size_t begin, size_t end, const double* in = nullptr, double* out = nullptr,
+               double* res = nullptr)
     {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, rows.size(), 512), [&](const auto& rg) {
-            for (size_t k = rg.begin(); k != rg.end(); ++k) {
-                const Index32 i = rows[k];
+        tbb::parallel_for(tbb::blocked_range<size_t>(begin, end, 512), [&](const auto& rg) {
+            for (size_t i = rg.begin(); i != rg.end(); ++i) {
+                if (in) b[i] = in[order[i]];
                 double s = b[i];
                 for (Index32 e = start[i] + 1; e < start[i + 1]; ++e) s -= value[e] * x[column[e]];
                 x[i] = s * invDiag[i];
+                if (out) out[order[i]] = x[i];
+                if (res) res[i] = residual(i);
             }
         });
     }
 
-    void residual()
+    /// The red pass from x = 0: every neighbour term is zero, so x = b / diag (the sum it
+    /// skips would subtract only zeros). The black rows need not be zeroed: the black pass
+    /// that follows reads only red rows and writes every black one.
+    void relaxRedFromZero(const double* in = nullptr)
     {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& rg) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, reds, 2048), [&](const auto& rg) {
             for (size_t i = rg.begin(); i != rg.end(); ++i) {
-                double s = b[i];
-                for (Index32 e = start[i]; e < start[i + 1]; ++e) s -= value[e] * x[column[e]];
-                r[i] = s;
+                if (in) b[i] = in[order[i]];
+                x[i] = b[i] * invDiag[i];
             }
         });
+    }
+
+    void relaxRed(double* out = nullptr) { relax(0, reds, nullptr, out); }
+    void relaxBlack(double* out = nullptr) { relax(reds, n, nullptr, out); }
+
+    /// Row i's residual b - A x.
+    double residual(size_t i) const
+    {
+        double s = b[i];
+        for (Index32 e = start[i]; e < start[i + 1]; ++e) s -= value[e] * x[column[e]];
+        return s;
     }
 };
 
 /// Number the aggregates (c >> 1) of @a fine's cells in the order its rows first reach them,
-/// into fine.parent and coarse.cell. Rows follow VDB leaves, so on the finest levels the cells
+/// into fine.aggregate and coarse.cell. Rows follow VDB leaves, so on the finest levels the cells
 /// of one aligned block of 2^shift cells (a leaf at level 0, shift 3) are one contiguous run of
 /// rows, and an aggregate never leaves its block: each run numbers its own aggregates in
 /// parallel, then the runs' counts are summed in order, the same numbering a serial pass
@@ -139,7 +200,7 @@ void numberAggregates(Level& fine, Level& coarse, int shift)
 {
     const size_t n = fine.n;
     coarse.cell.clear();
-    fine.parent.resize(n);
+    fine.aggregate.resize(n);
     std::vector<size_t> runStart;
     if (shift >= 1) {
         auto block = [&](size_t i) {
@@ -166,7 +227,7 @@ void numberAggregates(Level& fine, Level& coarse, int shift)
                 acc.setValue(cc, id);
                 coarse.cell.push_back(cc);
             }
-            fine.parent[i] = Index32(id);
+            fine.aggregate[i] = Index32(id);
         }
         return;
     }
@@ -174,7 +235,7 @@ void numberAggregates(Level& fine, Level& coarse, int shift)
     const size_t runs = runStart.size() - 1;
     const int side = 1 << (shift - 1); // aggregates across a block
     std::vector<Index32> count(runs + 1, 0);
-    // First pass: local ids (in fine.parent) and each run's count.
+    // First pass: local ids (in fine.aggregate) and each run's count.
     tbb::parallel_for(tbb::blocked_range<size_t>(0, runs, 16), [&](const auto& rg) {
         std::vector<Int32> local(size_t(side) * side * side);
         for (size_t r = rg.begin(); r != rg.end(); ++r) {
@@ -186,7 +247,7 @@ void numberAggregates(Level& fine, Level& coarse, int shift)
                           z = (c.z() >> 1) & (side - 1);
                 Int32& id = local[(size_t(x) * side + size_t(y)) * side + size_t(z)];
                 if (id < 0) id = next++;
-                fine.parent[i] = Index32(id);
+                fine.aggregate[i] = Index32(id);
             }
             count[r + 1] = Index32(next);
         }
@@ -196,8 +257,8 @@ void numberAggregates(Level& fine, Level& coarse, int shift)
     tbb::parallel_for(tbb::blocked_range<size_t>(0, runs, 16), [&](const auto& rg) {
         for (size_t r = rg.begin(); r != rg.end(); ++r)
             for (size_t i = runStart[r]; i < runStart[r + 1]; ++i) {
-                const Index32 id = fine.parent[i] + count[r];
-                fine.parent[i] = id;
+                const Index32 id = fine.aggregate[i] + count[r];
+                fine.aggregate[i] = id;
                 const Coord& c = fine.cell[i];
                 coarse.cell[id] = Coord(c.x() >> 1, c.y() >> 1, c.z() >> 1);
             }
@@ -205,20 +266,29 @@ void numberAggregates(Level& fine, Level& coarse, int shift)
 }
 
 /// The next level: cells (i >> 1, j >> 1, k >> 1), numbered in the order the fine rows reach
-/// them (fine rows follow VDB leaves, so aggregates stay leaf-local), operator P^T A P / 2.
+/// them in build order (fine rows follow VDB leaves, so aggregates stay leaf-local), operator
+/// P^T A P / 2, stored by colour like every level.
 /// @a shift: log2 of the aligned blocks whose rows are contiguous (3 at the finest level).
 void coarsen(Level& fine, Level& coarse, int shift)
 {
     numberAggregates(fine, coarse, shift);
     coarse.n = coarse.cell.size();
-    // Children of each aggregate, by a counting sort on the parent.
+    coarse.colour();
+    fine.parent.resize(fine.n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, fine.n, 4096), [&](const auto& rg) {
+        for (size_t i = rg.begin(); i != rg.end(); ++i)
+            fine.parent[i] = coarse.rank[fine.aggregate[fine.order[i]]];
+    });
+    // Children of each aggregate, by a counting sort on the parent over the fine rows in build
+    // order (the order the restriction sums them in).
     fine.childStart.assign(coarse.n + 1, 0);
-    for (Index32 p : fine.parent) ++fine.childStart[p + 1];
+    for (size_t o = 0; o < fine.n; ++o) ++fine.childStart[coarse.rank[fine.aggregate[o]] + 1];
     for (size_t k = 0; k < coarse.n; ++k) fine.childStart[k + 1] += fine.childStart[k];
     fine.children.resize(fine.n);
     {
         Buffer<Index32> fill(fine.childStart.begin(), fine.childStart.end() - 1);
-        for (size_t i = 0; i < fine.n; ++i) fine.children[fill[fine.parent[i]]++] = Index32(i);
+        for (size_t o = 0; o < fine.n; ++o)
+            fine.children[fill[coarse.rank[fine.aggregate[o]]]++] = fine.rank[o];
     }
     // Galerkin rows: a 7-point fine stencil couples only face-adjacent blocks, so each coarse
     // row has at most 7 entries, the diagonal first.
@@ -252,8 +322,7 @@ void coarsen(Level& fine, Level& coarse, int shift)
             sizes[I] = uint8_t(m);
         }
     });
-    coarse.start.assign(coarse.n + 1, 0);
-    for (size_t I = 0; I < coarse.n; ++I) coarse.start[I + 1] = coarse.start[I] + sizes[I];
+    prefixSum(coarse.start, coarse.n, [&](size_t I) { return Index32(sizes[I]); });
     coarse.column.resize(coarse.start.back());
     coarse.value.resize(coarse.start.back());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, coarse.n, 1024), [&](const auto& rg) {
@@ -271,30 +340,26 @@ void coarsen(Level& fine, Level& coarse, int shift)
 struct MultigridHierarchy {
     std::vector<Level> levels; ///< may hold more than `used` (kept for their arrays)
     size_t used = 0;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> coarsest;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> coarsest; ///< in build order
+    Eigen::VectorXd coarsestB, coarsestX;
     bool direct = true;
     bool valid = false;
 
-    void vcycle(size_t l)
+    /// x = one V-cycle on level @a l from x = 0. On the finest level, @a in is the right-hand
+    /// side and @a out receives x, both in the PCG's order.
+    void vcycle(size_t l, const double* in, double* out)
     {
         Level& L = levels[l];
-        if (l + 1 == used) {
-            if (direct) {
-                Eigen::Map<const Eigen::VectorXd> b(L.b.data(), Eigen::Index(L.n));
-                Eigen::Map<Eigen::VectorXd>(L.x.data(), Eigen::Index(L.n)) = coarsest.solve(b);
-                return;
-            }
-            // Sweeps forward then the same sweeps reversed: a symmetric approximate solve.
-            std::fill(L.x.begin(), L.x.end(), 0.0);
-            for (int k = 0; k < kCoarsestSweeps; ++k) L.relax(L.red), L.relax(L.black);
-            for (int k = 0; k < kCoarsestSweeps; ++k) L.relax(L.black), L.relax(L.red);
-            return;
-        }
-        std::fill(L.x.begin(), L.x.end(), 0.0);
-        L.relax(L.red);
-        L.relax(L.black);
-        L.residual();
+        if (l + 1 == used) return solveCoarsest(L, in, out);
         Level& C = levels[l + 1];
+        // Pre-smoothing, red then black; the black rows' residuals come with their pass,
+        // the red rows' (their neighbours have changed) in one more pass over the red half.
+        L.relaxRedFromZero(in);
+        L.relax(L.reds, L.n, in, nullptr, L.r.data());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, L.reds, 1024), [&](const auto& rg) {
+            for (size_t i = rg.begin(); i != rg.end(); ++i) L.r[i] = L.residual(i);
+        });
+        // Restriction: each aggregate sums its cells' residuals, in build order.
         tbb::parallel_for(tbb::blocked_range<size_t>(0, C.n, 1024), [&](const auto& rg) {
             for (size_t I = rg.begin(); I != rg.end(); ++I) {
                 double s = 0;
@@ -303,12 +368,36 @@ struct MultigridHierarchy {
                 C.b[I] = s;
             }
         });
-        vcycle(l + 1);
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, L.n, 1024), [&](const auto& rg) {
+        vcycle(l + 1, nullptr, nullptr);
+        // The correction on the red rows only: the black pass next overwrites every black one.
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, L.reds, 2048), [&](const auto& rg) {
             for (size_t i = rg.begin(); i != rg.end(); ++i) L.x[i] += C.x[L.parent[i]];
         });
-        L.relax(L.black);
-        L.relax(L.red);
+        // Post-smoothing, black then red: the cycle is symmetric.
+        L.relaxBlack(out);
+        L.relaxRed(out);
+    }
+
+    void solveCoarsest(Level& L, const double* in, double* out)
+    {
+        if (in)
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, L.n, 4096), [&](const auto& rg) {
+                for (size_t i = rg.begin(); i != rg.end(); ++i) L.b[i] = in[L.order[i]];
+            });
+        if (direct) {
+            for (size_t i = 0; i < L.n; ++i) coarsestB[L.order[i]] = L.b[i];
+            coarsestX = coarsest.solve(coarsestB);
+            for (size_t i = 0; i < L.n; ++i) L.x[i] = coarsestX[L.order[i]];
+        } else {
+            // Sweeps forward then the same sweeps reversed: a symmetric approximate solve.
+            std::fill(L.x.begin(), L.x.end(), 0.0);
+            for (int k = 0; k < kCoarsestSweeps; ++k) L.relaxRed(), L.relaxBlack();
+            for (int k = 0; k < kCoarsestSweeps; ++k) L.relaxBlack(), L.relaxRed();
+        }
+        if (out)
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, L.n, 4096), [&](const auto& rg) {
+                for (size_t i = rg.begin(); i != rg.end(); ++i) out[L.order[i]] = L.x[i];
+            });
     }
 };
 
@@ -334,23 +423,24 @@ MultigridPreconditioner::MultigridPreconditioner(const PoissonMatrix& A, const I
         for (auto it = leaf.cbeginValueOn(); it; ++it)
             if (*it >= 0 && size_t(*it) < n) fine.cell[size_t(*it)] = it.getCoord();
     });
-    // The matrix in CSR, the diagonal first in each row.
-    fine.start.resize(n + 1);
-    fine.start[0] = 0;
-    for (size_t i = 0; i < n; ++i) fine.start[i + 1] = fine.start[i] + A.getConstRow(Index32(i)).size();
+    fine.colour();
+    // The matrix in CSR by colour, the diagonal first in each row, then the row's other
+    // entries in the order A holds them.
+    prefixSum(fine.start, n, [&](size_t i) { return Index32(A.getConstRow(fine.order[i]).size()); });
     fine.column.resize(fine.start.back());
     fine.value.resize(fine.start.back());
     std::atomic<bool> ok{true};
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& rg) {
         for (size_t i = rg.begin(); i != rg.end(); ++i) {
+            const Index32 o = fine.order[i];
             Index32 e = fine.start[i] + 1;
             double diag = 0;
-            const auto row = A.getConstRow(Index32(i));
+            const auto row = A.getConstRow(o);
             for (auto it = row.cbegin(); it; ++it) {
-                if (it.column() == i) {
+                if (it.column() == o) {
                     diag = *it;
                 } else {
-                    fine.column[e] = it.column();
+                    fine.column[e] = fine.rank[it.column()];
                     fine.value[e++] = *it;
                 }
             }
@@ -381,13 +471,18 @@ MultigridPreconditioner::MultigridPreconditioner(const PoissonMatrix& A, const I
         mH->valid = true;
         return;
     }
+    // Factored in build order, so that its ordering and arithmetic do not depend on storage.
     std::vector<Eigen::Triplet<double>> entries;
     entries.reserve(C.value.size());
-    for (size_t i = 0; i < C.n; ++i)
+    for (size_t o = 0; o < C.n; ++o) {
+        const Index32 i = C.rank[o];
         for (Index32 e = C.start[i]; e < C.start[i + 1]; ++e)
-            entries.emplace_back(Eigen::Index(i), Eigen::Index(C.column[e]), C.value[e]);
+            entries.emplace_back(Eigen::Index(o), Eigen::Index(C.order[C.column[e]]), C.value[e]);
+    }
     Eigen::SparseMatrix<double> M(Eigen::Index(C.n), Eigen::Index(C.n));
     M.setFromTriplets(entries.begin(), entries.end());
+    mH->coarsestB.resize(Eigen::Index(C.n));
+    mH->coarsestX.resize(Eigen::Index(C.n));
     mH->coarsest.compute(M);
     mH->valid = mH->coarsest.info() == Eigen::Success;
 }
@@ -401,10 +496,7 @@ bool MultigridPreconditioner::isValid() const { return mH->valid; }
 
 void MultigridPreconditioner::apply(const PoissonVector& r, PoissonVector& z)
 {
-    Level& fine = mH->levels.front();
-    std::copy(r.data(), r.data() + fine.n, fine.b.begin());
-    mH->vcycle(0);
-    std::copy(fine.x.begin(), fine.x.end(), z.data());
+    mH->vcycle(0, r.data(), z.data());
 }
 
 std::vector<size_t> MultigridPreconditioner::levelSizes() const
