@@ -18,6 +18,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <malloc.h>
 #include <unistd.h>
 #include <tbb/global_control.h>
 
@@ -86,10 +87,26 @@ int runGuarded(const char* verb, Fn&& body)
     }
 }
 
+/// Keep freed memory in the process for the next substep instead of handing it back to the
+/// kernel. Each substep frees and reallocates much the same buffers (the pressure system, the
+/// markers' sort, the advected grids), and glibc by default serves the large ones with mmap,
+/// returns them on free and trims the heap's top, so every substep faulted them in afresh,
+/// page by page: 440,000 faults in peer128's first six frames, 2.3 s of system time (a fault
+/// costs 5-9 us on the virtual machines we measure on). With neither, 160,000 (the growth to
+/// the peak) and 14 % less wall time; the peak resident set is about 12 % higher.
+void keepFreedMemory()
+{
+#ifdef __GLIBC__
+    mallopt(M_MMAP_MAX, 0);                // every block from the heap, reused after free
+    mallopt(M_TRIM_THRESHOLD, 0x7fffffff); // and the heap's top kept
+#endif
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
+    keepFreedMemory();
     CLI::App app{"Spindrift: a sparse OpenVDB particle-level-set liquid solver"};
     app.set_version_flag("--version", std::string("spindrift ") + version());
     app.require_subcommand(1);
