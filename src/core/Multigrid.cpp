@@ -55,30 +55,8 @@ struct NoInit : std::allocator<T> {
 template<typename T>
 using Buffer = std::vector<T, NoInit<T>>;
 
-/// Rows in blocks of this many for the two-pass parallel prefix sums and partitions.
+/// Rows in blocks of this many for the colouring's two parallel passes.
 constexpr size_t kBlock = 4096;
-
-/// offsets[k + 1] = offsets[k] + size(k) for k < n, offsets[0] = 0: each block's sum in
-/// parallel, the blocks' totals added in order, then each block's offsets in parallel.
-template<typename SizeOf>
-void prefixSum(Buffer<Index32>& offsets, size_t n, const SizeOf& size)
-{
-    offsets.resize(n + 1);
-    const size_t blocks = (n + kBlock - 1) / kBlock;
-    std::vector<Index32> blockStart(blocks + 1, 0);
-    tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
-        Index32 sum = 0;
-        for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i) sum += size(i);
-        blockStart[k + 1] = sum;
-    });
-    for (size_t k = 0; k < blocks; ++k) blockStart[k + 1] += blockStart[k];
-    offsets[0] = 0;
-    tbb::parallel_for(size_t(0), blocks, [&](size_t k) {
-        Index32 at = blockStart[k];
-        for (size_t i = k * kBlock; i < std::min(n, (k + 1) * kBlock); ++i)
-            offsets[i + 1] = (at += size(i));
-    });
-}
 
 /// One level. Its rows are stored red first, then black (by the parity of the cell's i + j +
 /// k), each colour in the order the level was built ("build order": the PCG's rows on the
@@ -86,22 +64,26 @@ void prefixSum(Buffer<Index32>& offsets, size_t n, const SizeOf& size)
 /// half of the matrix and vectors instead of every other row of all of them. Each row keeps
 /// its entries in build order, so every sum is taken in the same order as over unpermuted
 /// rows: the cycle's arithmetic does not depend on the storage order.
+///
+/// The off-diagonal entries are kept kWidth to a row (a 7-point operator has at most six, on
+/// every level), a row with fewer padded with zeros against x's last element, which is always
+/// zero: a fixed-length row needs no offsets, and subtracting 0 * 0 leaves a sum's bits as
+/// they are.
 struct Level {
+    static constexpr int kWidth = 6;
     size_t n = 0;
     size_t reds = 0;         ///< rows [0, reds) are red, [reds, n) black
-    Buffer<Index32> start;   ///< n + 1 row offsets
-    Buffer<Index32> column;  ///< stored rows
-    Buffer<double> value;
-    Buffer<double> invDiag;
+    Buffer<Index32> column;  ///< kWidth per row: stored rows, n where padded
+    Buffer<double> value;    ///< kWidth per row: 0 where padded
+    Buffer<double> diag, invDiag;
     std::vector<Coord> cell; ///< cell of each unknown (index space of this level), build order
     Buffer<Index32> order;   ///< build-order row of each stored row
     Buffer<Index32> rank;    ///< stored row of each build-order row
     Buffer<Index32> aggregate; ///< next level's build-order row of each build-order row
     Buffer<Index32> parent;  ///< next level's stored row of each stored row (empty on the coarsest)
     Buffer<Index32> childStart, children; ///< stored rows, by the next level's stored row
-    Buffer<double> x, b, r;  ///< work vectors, stored order (r: the residual before restriction)
-    Buffer<Index32> scratchColumn; ///< the Galerkin product's fixed-width rows
-    Buffer<double> scratchValue;
+    Buffer<double> x, b, r;  ///< work vectors, stored order (r: the residual before restriction);
+                             ///< x has one more element, the padding's zero
 
     /// order and rank from the cells' colours, in two parallel passes over blocks.
     void colour()
@@ -133,15 +115,33 @@ struct Level {
         });
     }
 
+    /// Room for n rows' entries.
+    void allocate()
+    {
+        column.resize(n * kWidth);
+        value.resize(n * kWidth);
+        diag.resize(n);
+    }
+
     void finish()
     {
         invDiag.resize(n);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& rg) {
-            for (size_t i = rg.begin(); i != rg.end(); ++i) invDiag[i] = 1.0 / value[start[i]];
+            for (size_t i = rg.begin(); i != rg.end(); ++i) invDiag[i] = 1.0 / diag[i];
         });
-        x.resize(n);
+        x.resize(n + 1);
+        x[n] = 0;
         b.resize(n);
         r.resize(n);
+    }
+
+    /// b[i] - the off-diagonal terms of row i, in the row's order.
+    double offDiagonal(size_t i, double s) const
+    {
+        const Index32* c = &column[i * kWidth];
+        const double* v = &value[i * kWidth];
+        for (int k = 0; k < kWidth; ++k) s -= v[k] * x[c[k]];
+        return s;
     }
 
     /// One Gauss-Seidel pass over the rows [begin, end) of one colour: they share no entry, so
@@ -156,9 +156,7 @@ struct Level {
         tbb::parallel_for(tbb::blocked_range<size_t>(begin, end, 512), [&](const auto& rg) {
             for (size_t i = rg.begin(); i != rg.end(); ++i) {
                 if (in) b[i] = in[order[i]];
-                double s = b[i];
-                for (Index32 e = start[i] + 1; e < start[i + 1]; ++e) s -= value[e] * x[column[e]];
-                x[i] = s * invDiag[i];
+                x[i] = offDiagonal(i, b[i]) * invDiag[i];
                 if (out) out[order[i]] = x[i];
                 if (res) res[i] = residual(i);
             }
@@ -182,12 +180,7 @@ struct Level {
     void relaxBlack(double* out = nullptr) { relax(reds, n, nullptr, out); }
 
     /// Row i's residual b - A x.
-    double residual(size_t i) const
-    {
-        double s = b[i];
-        for (Index32 e = start[i]; e < start[i + 1]; ++e) s -= value[e] * x[column[e]];
-        return s;
-    }
+    double residual(size_t i) const { return offDiagonal(i, b[i] - diag[i] * x[i]); }
 };
 
 /// Number the aggregates (c >> 1) of @a fine's cells in the order its rows first reach them,
@@ -291,46 +284,38 @@ void coarsen(Level& fine, Level& coarse, int shift)
             fine.children[fill[coarse.rank[fine.aggregate[o]]]++] = fine.rank[o];
     }
     // Galerkin rows: a 7-point fine stencil couples only face-adjacent blocks, so each coarse
-    // row has at most 7 entries, the diagonal first.
-    constexpr int kStencil = 7;
-    Buffer<Index32>& cols = coarse.scratchColumn;
-    Buffer<double>& vals = coarse.scratchValue;
-    cols.resize(coarse.n * kStencil);
-    vals.resize(coarse.n * kStencil);
-    std::vector<uint8_t> sizes(coarse.n, 0);
+    // row has at most six off-diagonal entries. Each entry sums its terms in the order the
+    // children and their rows meet them, the diagonal's first in each row.
+    coarse.allocate();
+    const Index32 pad = Index32(coarse.n);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, coarse.n, 256), [&](const auto& rg) {
         for (size_t I = rg.begin(); I != rg.end(); ++I) {
-            Index32* c = &cols[I * kStencil];
-            double* v = &vals[I * kStencil];
-            int m = 1;
-            c[0] = Index32(I);
-            v[0] = 0;
+            Index32* c = &coarse.column[I * Level::kWidth];
+            double* v = &coarse.value[I * Level::kWidth];
+            int m = 0;
+            double d = 0;
+            auto add = [&](Index32 J, double a) {
+                if (J == I) return void(d += 0.5 * a);
+                int slot = 0;
+                while (slot < m && c[slot] != J) ++slot;
+                if (slot == m) {
+                    if (m == Level::kWidth) return;  // not a 7-point operator: cannot happen
+                    c[m] = J;
+                    v[m++] = 0;
+                }
+                v[slot] += 0.5 * a;
+            };
             for (Index32 k = fine.childStart[I]; k < fine.childStart[I + 1]; ++k) {
                 const Index32 i = fine.children[k];
-                for (Index32 e = fine.start[i]; e < fine.start[i + 1]; ++e) {
-                    const Index32 J = fine.parent[fine.column[e]];
-                    int slot = 0;
-                    while (slot < m && c[slot] != J) ++slot;
-                    if (slot == m) {
-                        if (m == kStencil) continue;  // not a 7-point operator: cannot happen
-                        c[m] = J;
-                        v[m++] = 0;
-                    }
-                    v[slot] += 0.5 * fine.value[e];
+                add(fine.parent[i], fine.diag[i]);
+                for (int e = 0; e < Level::kWidth; ++e) {
+                    const Index32 j = fine.column[i * Level::kWidth + e];
+                    if (j != fine.n) add(fine.parent[j], fine.value[i * Level::kWidth + e]);
                 }
             }
-            sizes[I] = uint8_t(m);
+            coarse.diag[I] = d;
+            for (; m < Level::kWidth; ++m) c[m] = pad, v[m] = 0;
         }
-    });
-    prefixSum(coarse.start, coarse.n, [&](size_t I) { return Index32(sizes[I]); });
-    coarse.column.resize(coarse.start.back());
-    coarse.value.resize(coarse.start.back());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, coarse.n, 1024), [&](const auto& rg) {
-        for (size_t I = rg.begin(); I != rg.end(); ++I)
-            for (int k = 0; k < sizes[I]; ++k) {
-                coarse.column[coarse.start[I] + k] = cols[I * kStencil + k];
-                coarse.value[coarse.start[I] + k] = vals[I * kStencil + k];
-            }
     });
     coarse.finish();
 }
@@ -424,29 +409,31 @@ MultigridPreconditioner::MultigridPreconditioner(const PoissonMatrix& A, const I
             if (*it >= 0 && size_t(*it) < n) fine.cell[size_t(*it)] = it.getCoord();
     });
     fine.colour();
-    // The matrix in CSR by colour, the diagonal first in each row, then the row's other
-    // entries in the order A holds them.
-    prefixSum(fine.start, n, [&](size_t i) { return Index32(A.getConstRow(fine.order[i]).size()); });
-    fine.column.resize(fine.start.back());
-    fine.value.resize(fine.start.back());
+    // The matrix by colour, each row's off-diagonal entries in the order A holds them. By A's
+    // rows (one stream), each written to its stored row (one stream per colour).
+    fine.allocate();
     std::atomic<bool> ok{true};
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const auto& rg) {
-        for (size_t i = rg.begin(); i != rg.end(); ++i) {
-            const Index32 o = fine.order[i];
-            Index32 e = fine.start[i] + 1;
+        for (size_t o = rg.begin(); o != rg.end(); ++o) {
+            const Index32 i = fine.rank[o];
+            Index32* c = &fine.column[size_t(i) * Level::kWidth];
+            double* v = &fine.value[size_t(i) * Level::kWidth];
+            int m = 0;
             double diag = 0;
-            const auto row = A.getConstRow(o);
+            const auto row = A.getConstRow(Index32(o));
             for (auto it = row.cbegin(); it; ++it) {
                 if (it.column() == o) {
                     diag = *it;
+                } else if (m == Level::kWidth || it.column() >= n) {
+                    ok = false;
                 } else {
-                    fine.column[e] = fine.rank[it.column()];
-                    fine.value[e++] = *it;
+                    c[m] = fine.rank[it.column()];
+                    v[m++] = *it;
                 }
             }
-            fine.column[fine.start[i]] = Index32(i);
-            fine.value[fine.start[i]] = diag;
-            if (!(diag > 0) || e != fine.start[i + 1]) ok = false;
+            for (; m < Level::kWidth; ++m) c[m] = Index32(n), v[m] = 0;
+            fine.diag[i] = diag;
+            if (!(diag > 0)) ok = false;
         }
     });
     if (!ok || n == 0) return;
@@ -475,9 +462,11 @@ MultigridPreconditioner::MultigridPreconditioner(const PoissonMatrix& A, const I
     std::vector<Eigen::Triplet<double>> entries;
     entries.reserve(C.value.size());
     for (size_t o = 0; o < C.n; ++o) {
-        const Index32 i = C.rank[o];
-        for (Index32 e = C.start[i]; e < C.start[i + 1]; ++e)
-            entries.emplace_back(Eigen::Index(o), Eigen::Index(C.order[C.column[e]]), C.value[e]);
+        const size_t i = C.rank[o];
+        entries.emplace_back(Eigen::Index(o), Eigen::Index(o), C.diag[i]);
+        for (size_t e = i * Level::kWidth; e < (i + 1) * Level::kWidth; ++e)
+            if (C.column[e] != C.n)
+                entries.emplace_back(Eigen::Index(o), Eigen::Index(C.order[C.column[e]]), C.value[e]);
     }
     Eigen::SparseMatrix<double> M(Eigen::Index(C.n), Eigen::Index(C.n));
     M.setFromTriplets(entries.begin(), entries.end());
