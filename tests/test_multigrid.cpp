@@ -185,3 +185,52 @@ TEST(Multigrid, ReusedStorageSolvesEachSystemExactlyAsAFreshHierarchy)
         for (Index32 i = 0; i < reused.size(); ++i) ASSERT_EQ(reused[i], fresh[i]) << N << " " << i;
     }
 }
+
+TEST(Multigrid, ScatteredCellsEndTheHierarchyAndAreSmoothedExactly)
+{
+    // Unknowns two cells apart (drops of one cell, 32^3 of them): no cell has an unknown
+    // neighbour, so a row is its diagonal alone (every off-diagonal slot padding), and each
+    // 2x2x2 aggregate holds one cell: coarsening cannot reduce, the hierarchy is the finest
+    // level alone, too large to factor, and it is smoothed. With no off-diagonal terms the
+    // smoothing is exact: q = b / diagonal, in one CG iteration. Every other column of cells
+    // is shifted by one in z, so both colours hold half the cells.
+    constexpr int N = 64;
+    BoolTree cells(false);
+    for (int i = 0; i < N; i += 2)
+        for (int j = 0; j < N; j += 2)
+            for (int k = 0; k < N; k += 2) cells.setValueOn(Coord(i, j, k + ((i + j) / 2 & 1)), true);
+    Int32Tree::Ptr index = tools::poisson::createIndexTree(cells);
+    const Index32 n = Index32(cells.activeVoxelCount());
+    ASSERT_GT(n, 20000u); // above the direct solve's limit
+    PoissonMatrix A(n);
+    PoissonVector b(n);
+    std::vector<uint8_t> dirichlet(n, 0);
+    struct Rule {
+        tree::ValueAccessor<const Int32Tree> idx;
+        FaceTerm face(const Coord& c, const Coord& nb, const Coord&, int axis)
+        {
+            if (idx.getValue(nb) >= 0) return {FaceTerm::Unknown, 1.0, 0};
+            // A coefficient that varies per cell, so the diagonal does too.
+            return {FaceTerm::Dirichlet, 1.0 + 0.1 * ((c.x() + 3 * c.y() + 7 * c.z() + axis) % 5), 0};
+        }
+        double rhs(const Coord& c, double) const { return std::sin(0.1 * c.x()) + 0.01 * c.z(); }
+    };
+    assemblePoisson(*index, A, b, dirichlet,
+                    [&] { return Rule{tree::ValueAccessor<const Int32Tree>(*index)}; });
+    {
+        MultigridPreconditioner mg(A, *index);
+        ASSERT_TRUE(mg.isValid());
+        EXPECT_EQ(mg.levelSizes().size(), 1u);
+    }
+    PoissonVector q(n, 0.0);
+    const auto st = solvePoisson(A, b, q, solver(SolverSpec::Preconditioner::Multigrid), *index);
+    EXPECT_TRUE(st.success);
+    EXPECT_LE(st.iterations, 1);
+    double worst = 0;
+    for (Index32 i = 0; i < n; ++i) {
+        ASSERT_EQ(A.getConstRow(i).size(), 1u);
+        const double exact = b[i] / A.getValue(i, i);
+        worst = std::max(worst, std::abs(q[i] - exact) / std::max(1e-12, std::abs(exact)));
+    }
+    EXPECT_LT(worst, 1e-12);
+}

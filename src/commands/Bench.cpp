@@ -350,19 +350,23 @@ double streamTriadGBs()
 }
 
 /// Bytes one PCG iteration must stream for @a n unknowns, the floor memory bandwidth sets on its
-/// time: the 7-point matrix-vector product reads 7 entries a row (8-byte value, 4-byte column
-/// index), and about 10 vector streams of 8 bytes pass through the product's input and output,
-/// the preconditioner, the axpys and the dot products. A model to adjust (a matrix-free or
-/// single-precision solver moves less), not a measurement.
+/// time. A model of what the code touches (a matrix-free or single-precision solver moves
+/// less), not a measurement; 8-byte values, 4-byte indices.
+/// - OpenVDB's CG: the 7-point product reads 7 entries a row (value and column) and the row's
+///   size; 17 vector streams pass through the product's input and output, the two dot products,
+///   the three axpys, and the l2 and max norms of the residual.
+/// - The V-cycle's finest level, per row (each colour's passes count whole cache lines of the
+///   vectors they gather from or scatter to): the red pre-sweep 22 (no matrix), the black
+///   pre-sweep with its residuals 70, the red residuals 56, restriction 12, the correction 10,
+///   each post-sweep 64 (six off-diagonal entries a row, 72 bytes, read once a pass).
+///   A coarser level is the same less the finest level's gather and scatter (about 244), with
+///   an eighth of the rows: x 1/7 in all.
 double pcgBytesPerIteration(uint64_t n, bool multigrid)
 {
-    const double cg = 7 * (8 + 4) + 10 * 8;
+    const double cg = 7 * (8 + 4) + 4 + 17 * 8;
     if (!multigrid) return double(n) * cg;
-    // The V-cycle on each level: four Gauss-Seidel half-sweeps and a residual, each reading the
-    // level's CSR rows (7 x 12 bytes) and three vectors; restriction and prolongation about four
-    // more vector streams. Each coarser level has an eighth of the cells: x 8/7.
-    const double level = 3 * (7 * 12 + 3 * 8) + 4 * 8;
-    return double(n) * (cg + level * 8.0 / 7.0);
+    const double finest = 22 + 70 + 56 + 12 + 10 + 2 * 64, coarser = 244;
+    return double(n) * (cg + finest + coarser / 7.0);
 }
 
 /// The peer comparison's case: a 1 m cube tank walled on all six sides, a 0.25 x 0.5 x 1 m dam
