@@ -8,6 +8,9 @@
 /// coarsen with the matrix that holds them. Red-black Gauss-Seidel smooths (red then black
 /// before the coarse correction, black then red after: the cycle is symmetric, as CG needs);
 /// the coarsest level is solved exactly (sparse Cholesky). Every level's loops are parallel.
+/// Each level stores its rows by colour, the red half then the black, with six off-diagonal
+/// entries a row, so a half-sweep streams its own half; every sum is still taken in the order
+/// the rows were built in, so the storage does not change the arithmetic.
 #pragma once
 
 #include "core/Poisson.h"
