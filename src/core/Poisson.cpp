@@ -11,6 +11,9 @@
 
 #include <openvdb/util/NullInterrupter.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <deque>
@@ -57,9 +60,45 @@ FloatTree::Ptr pressureInPascal(const Vector& q, const Int32Tree& index, double 
 
 namespace {
 
+/// A's product for pcg::solve. OpenVDB's loops over each row's length, which keeps one row's
+/// sum in flight at a time; a full seven-entry row here is straight-line code, so consecutive
+/// rows' sums overlap. The same entries in the same order: the same bits.
+struct StencilProduct {
+    using ValueType = double;
+    const Matrix& A;
+
+    Index32 numRows() const { return A.numRows(); }
+    void vectorMultiply(const double* in, double* out) const
+    {
+        tbb::parallel_for(tbb::blocked_range<Index32>(0, A.numRows()), [&](const auto& range) {
+            for (Index32 i = range.begin(); i != range.end(); ++i) {
+                const Matrix::ConstRow row = A.getConstRow(i);
+                auto e = row.cbegin();
+                double sum = 0.0;
+                if (row.size() == 7) {
+                    sum += *e * in[e.column()], ++e;
+                    sum += *e * in[e.column()], ++e;
+                    sum += *e * in[e.column()], ++e;
+                    sum += *e * in[e.column()], ++e;
+                    sum += *e * in[e.column()], ++e;
+                    sum += *e * in[e.column()], ++e;
+                    sum += *e * in[e.column()];
+                } else {
+                    for (; e; ++e) sum += *e * in[e.column()];
+                }
+                out[i] = sum;
+            }
+        });
+    }
+    void vectorMultiply(const Vector& in, Vector& out) const
+    {
+        vectorMultiply(in.data(), out.data());
+    }
+};
+
 /// Plain preconditioned CG from the current @a q, stopping only on convergence or the
 /// iteration cap (relative residual measured as in pcg::solve: |r|_inf / |b|_inf).
-math::pcg::State continueSolve(const Matrix& A, const Vector& b, Vector& q,
+math::pcg::State continueSolve(const StencilProduct& A, const Vector& b, Vector& q,
                                 math::pcg::Preconditioner<double>& M,
                                 const math::pcg::State& term, int used)
 {
@@ -150,12 +189,13 @@ math::pcg::State solvePoisson(const Matrix& A, const Vector& b, Vector& q,
         *setupSeconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     util::NullInterrupter interrupter;
-    math::pcg::State st = math::pcg::solve(A, b, q, *precond, interrupter, term);
+    const StencilProduct product{A};
+    math::pcg::State st = math::pcg::solve(product, b, q, *precond, interrupter, term);
     // pcg::solve gives up as soon as the residual doubles from its minimum, which happens on
     // ill-conditioned but perfectly solvable systems (a pinned closed tank, Jacobi on ghost
     // fluid). Continue from its iterate with the same matrix and preconditioner.
     if (!st.success && st.iterations < term.iterations && q.isFinite())
-        st = continueSolve(A, b, q, *precond, term, st.iterations);
+        st = continueSolve(product, b, q, *precond, term, st.iterations);
     return st;
 }
 
