@@ -5,13 +5,20 @@
 #include <spindrift/Cache.h>
 #include <spindrift/Run.h>
 
+#include "io/FrameWriter.h"
+
 #include <nlohmann/json.hpp>
 #include <openvdb/io/File.h>
 #include <openvdb/tools/Composite.h>
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <stdexcept>
+#include <thread>
+#include <vector>
 
 using namespace spindrift;
 using namespace spindrift::test;
@@ -208,4 +215,85 @@ TEST(Resume, NothingToResumeIsBadInput)
     RunOptions resume;
     resume.resume = true;
     EXPECT_THROW(runScene(s, resume), InputError);
+}
+
+TEST(FrameWriter, JobsRunInOrderOneAtATimeAndAllBeforeFinishReturns)
+{
+    std::vector<int> order;
+    std::atomic<int> running{0}, overlap{0};
+    FrameWriter writer;
+    for (int i = 0; i < 5; ++i)
+        writer.submit([&, i] {
+            if (running.fetch_add(1) != 0) overlap.fetch_add(1);
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            order.push_back(i);
+            running.fetch_sub(1);
+        });
+    writer.finish();
+    EXPECT_EQ(order, (std::vector<int>{0, 1, 2, 3, 4}));
+    EXPECT_EQ(overlap.load(), 0);
+}
+
+TEST(FrameWriter, SubmitWaitsForThePreviousJobSoOneFramesCopiesAreHeldAtMost)
+{
+    std::atomic<bool> firstDone{false};
+    FrameWriter writer;
+    writer.submit([&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        firstDone = true;
+    });
+    writer.submit([] {});
+    // The second submit returned: the first job had finished (and released what it held).
+    EXPECT_TRUE(firstDone.load());
+    writer.finish();
+}
+
+TEST(FrameWriter, AFailedJobStopsTheJobsAfterItAndIsRethrown)
+{
+    FrameWriter writer;
+    bool later = false;
+    writer.submit([] { throw std::runtime_error("cannot write frame 3"); });
+    try {
+        writer.submit([&] { later = true; });
+        FAIL() << "expected the first job's error";
+    } catch (const std::runtime_error& e) {
+        EXPECT_STREQ(e.what(), "cannot write frame 3");
+    }
+    EXPECT_THROW(writer.finish(), std::runtime_error);
+    EXPECT_FALSE(later);
+}
+
+TEST(FrameWriter, DestroyingItPublishesTheJobInHand)
+{
+    std::atomic<bool> done{false};
+    {
+        FrameWriter writer;
+        writer.submit([&] {
+            std::this_thread::sleep_for(std::chrono::milliseconds(30));
+            done = true;
+        });
+    }
+    EXPECT_TRUE(done.load());
+}
+
+TEST(Cache, EachFrameIsReportedOnlyOnceItsFileAndCheckpointAreInPlace)
+{
+    TempDir dir("cacheReported");
+    const Scene scene = loadScene(dir.write("tiny.json", tinyScene("tiny", 3)));
+    std::vector<int> reported;
+    RunOptions options;
+    options.onFrame = [&](const FrameStats& stats, const std::string& file) {
+        reported.push_back(stats.frame);
+        EXPECT_EQ(file, framePath(scene.output.dir, "tiny", stats.frame));
+        openvdb::MetaMap::Ptr meta, checkpointMeta;
+        readAll(file, &meta);
+        EXPECT_EQ(meta->metaValue<int32_t>("frame"), stats.frame);
+        readAll(checkpointPath(scene.output.dir), &checkpointMeta);
+        EXPECT_EQ(checkpointMeta->metaValue<int32_t>("frame"), stats.frame);
+        std::ifstream in(fs::path(scene.output.dir) / "report.json");
+        EXPECT_EQ(nlohmann::json::parse(in)["frames"].size(), size_t(stats.frame));
+    };
+    const RunResult r = runScene(scene, options);
+    EXPECT_EQ(r.lastFrame, 3);
+    EXPECT_EQ(reported, (std::vector<int>{1, 2, 3}));
 }

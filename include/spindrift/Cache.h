@@ -8,6 +8,7 @@
 
 #include <spindrift/SimState.h>
 
+#include <memory>
 #include <string>
 
 namespace spindrift {
@@ -17,7 +18,24 @@ std::string framePath(const std::string& dir, const std::string& name, int frame
 /// `DIR/checkpoint.vdb`: the full state after the last complete frame.
 std::string checkpointPath(const std::string& dir);
 
-/// Write the scene's output channels of @a state as frame @a state.frame into @a dir.
+/// One cache or checkpoint file's grids and metadata, copied out of a state. write() shares
+/// nothing with the state, so it may run on another thread while the simulation goes on.
+class VdbFileCopy {
+public:
+    struct Contents;
+    explicit VdbFileCopy(std::shared_ptr<const Contents> contents);
+    const std::string& path() const;
+    /// Write to a hidden temporary beside path(), then rename it into place.
+    void write() const;
+
+private:
+    std::shared_ptr<const Contents> mContents;
+};
+
+/// The scene's output channels of @a state as frame @a state.frame in @a dir.
+VdbFileCopy copyFrame(const Scene& scene, const SimState& state, const std::string& dir);
+/// Write the scene's output channels of @a state as frame @a state.frame into @a dir, and the
+/// surface mesh if output.mesh asks for one.
 void writeFrame(const Scene& scene, const SimState& state, const std::string& dir);
 
 /// `DIR/<name>.<FFFF>.ply` or `.obj` (output.mesh): the surface as a mesh.
@@ -33,7 +51,9 @@ std::string sprayFramePath(const std::string& dir, const std::string& name, int 
 /// @a frame into @a dir.
 void writeSprayFrame(const Scene& scene, const SimState& state, int frame, const std::string& dir);
 
-/// Write the exact state (float precision, all grids) after frame @a state.frame.
+/// The exact state (float precision, all grids) after frame @a state.frame, as the checkpoint.
+VdbFileCopy copyCheckpoint(const Scene& scene, const SimState& state, const std::string& dir);
+/// Write copyCheckpoint's file.
 void writeCheckpoint(const Scene& scene, const SimState& state, const std::string& dir);
 
 /// Read the checkpoint in @a dir. Throws InputError if it is missing, unreadable or was written

@@ -18,7 +18,8 @@ struct RunOptions {
     const std::atomic<bool>* interrupt = nullptr; ///< polled between substeps
     /// Progress callback: (frame being computed, total frames, substep, seconds per frame so far)
     std::function<void(int, int, int, double)> onProgress;
-    /// Called once per finished frame with its stats and file.
+    /// Called once per finished frame with its stats and file, once the frame's files are in
+    /// place: from the thread that writes them, never at the same time as onProgress.
     std::function<void(const FrameStats&, const std::string&)> onFrame;
 };
 

@@ -5,10 +5,13 @@
 #include <spindrift/Render.h>
 #include <spindrift/Report.h>
 
+#include "io/FrameWriter.h"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 
 namespace spindrift {
 
@@ -101,27 +104,45 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
     result.lastFrame = done;
 
     auto interrupted = [&] { return options.interrupt && options.interrupt->load(); };
+    std::mutex callbacks; // the writer's onFrame and this thread's onProgress never overlap
+    auto progress = [&](int frame, int substep, double secondsPerFrame) {
+        if (!options.onProgress) return;
+        std::lock_guard<std::mutex> lock(callbacks);
+        options.onProgress(frame, scene.time.frames, substep, secondsPerFrame);
+    };
+    // Declared after everything its jobs use: on an error or an interrupt it is destroyed
+    // first, and publishes the frame it holds before they go.
+    FrameWriter writer;
     double secondsPerFrame = 0;
     for (int frame = done + 1; frame <= scene.time.frames; ++frame) {
-        auto onSubstep = [&](int substep) {
-            if (options.onProgress)
-                options.onProgress(frame, scene.time.frames, substep, secondsPerFrame);
-        };
-        if (options.onProgress) options.onProgress(frame, scene.time.frames, 0, secondsPerFrame);
-        FrameStats stats = sim->advanceFrame(interrupted, onSubstep);
-        // The frame is complete: publish it, then the checkpoint that lets a resume skip it.
-        writeFrame(scene, sim->state(), scene.output.dir);
-        writeCheckpoint(scene, sim->state(), scene.output.dir);
-        if (scene.output.preview && scene.wantsChannel("surface"))
-            renderFramePreview(framePath(scene.output.dir, scene.name, frame),
-                               previewPath(scene, frame), previewCamera(scene.domain, scene.output), 480, 270);
-        report.addFrame(stats);
-        report.write();
+        progress(frame, 0, secondsPerFrame);
+        const FrameStats stats = sim->advanceFrame(
+            interrupted, [&](int substep) { progress(frame, substep, secondsPerFrame); });
+        // The frame is complete: copy out its files. The writer publishes the frame's cache,
+        // then the checkpoint that lets a resume skip it, then its report entry, while the
+        // next frame runs.
+        const VdbFileCopy cache = copyFrame(scene, sim->state(), scene.output.dir);
+        const VdbFileCopy checkpoint = copyCheckpoint(scene, sim->state(), scene.output.dir);
+        if (scene.output.mesh != OutputSpec::Mesh::None)
+            writeSurfaceMesh(scene, sim->state(), scene.output.dir);
+        writer.submit([&, cache, checkpoint, stats, frame] {
+            cache.write();
+            checkpoint.write();
+            if (scene.output.preview && scene.wantsChannel("surface"))
+                renderFramePreview(cache.path(), previewPath(scene, frame),
+                                   previewCamera(scene.domain, scene.output), 480, 270);
+            report.addFrame(stats);
+            report.write();
+            if (options.onFrame) {
+                std::lock_guard<std::mutex> lock(callbacks);
+                options.onFrame(stats, cache.path());
+            }
+        });
         result.lastFrame = frame;
         const int computed = frame - done;
         secondsPerFrame += (stats.wallSeconds - secondsPerFrame) / computed;
-        if (options.onFrame) options.onFrame(stats, framePath(scene.output.dir, scene.name, frame));
     }
+    writer.finish();
     return result;
 }
 

@@ -54,7 +54,7 @@ std::string sceneFingerprint(const Scene& scene)
 namespace {
 
 /// Write @a grids to a temporary beside @a path, then rename: readers see all or nothing.
-void writeAtomically(const std::string& path, const GridPtrVec& grids, const MetaMap& meta,
+void writeAtomically(const std::string& path, const GridCPtrVec& grids, const MetaMap& meta,
                      uint32_t compression)
 {
     const fs::path target(path);
@@ -139,86 +139,144 @@ void writeSprayFrame(const Scene& scene, const SimState& state, int frame, const
     for (auto& g : grids) g->setCreator(std::string("spindrift ") + version());
     MetaMap m = fileMetadata(scene, state);
     m.insertMeta("frame", Int32Metadata(frame));
-    writeAtomically(sprayFramePath(dir, scene.name, frame), grids, m,
-                    compressionFlags(scene.output.compression));
+    writeAtomically(sprayFramePath(dir, scene.name, frame), GridCPtrVec(grids.begin(), grids.end()),
+                    m, compressionFlags(scene.output.compression));
 }
+
+struct VdbFileCopy::Contents {
+    std::string path;
+    GridCPtrVec grids;
+    MetaMap meta;
+    uint32_t compression;
+};
+
+VdbFileCopy::VdbFileCopy(std::shared_ptr<const Contents> contents) : mContents(std::move(contents))
+{
+}
+
+const std::string& VdbFileCopy::path() const { return mContents->path; }
+
+void VdbFileCopy::write() const
+{
+    writeAtomically(mContents->path, mContents->grids, mContents->meta, mContents->compression);
+}
+
+namespace {
+
+/// A file's grids, each the file's own copy. (Copying only the particles' arrays here and
+/// building their points grids on the writer's thread ran no faster on two cores, and held
+/// 17 % more memory at peer128's peak.)
+class FileGrids {
+public:
+    void add(GridBase::Ptr g)
+    {
+        if (g) mGrids.push_back(std::move(g));
+    }
+    /// toPointsGrid's grid of the particles of @a set that @a filter accepts.
+    void addPoints(const ParticleSet& set, const math::Transform& xform, const std::string& name,
+                   const std::function<bool(ParticleKind)>& filter, bool withKind,
+                   bool withAge = false)
+    {
+        add(toPointsGrid(set, xform, name, filter, withKind, withAge));
+    }
+    /// The file, with @a finish applied to every grid.
+    VdbFileCopy file(std::string path, const std::function<void(GridBase&)>& finish,
+                     MetaMap meta, uint32_t compression)
+    {
+        auto c = std::make_shared<VdbFileCopy::Contents>();
+        c->path = std::move(path);
+        for (const GridBase::Ptr& g : mGrids) {
+            finish(*g);
+            c->grids.push_back(g);
+        }
+        c->meta = std::move(meta);
+        c->compression = compression;
+        return VdbFileCopy(std::move(c));
+    }
+
+private:
+    GridPtrVec mGrids;
+};
+
+template<typename GridT>
+typename GridT::Ptr renamedCopy(const GridT& g, const char* name)
+{
+    typename GridT::Ptr c = g.deepCopy();
+    c->setName(name);
+    return c;
+}
+
+} // namespace
 
 void writeFrame(const Scene& scene, const SimState& state, const std::string& dir)
 {
-    GridPtrVec grids;
+    copyFrame(scene, state, dir).write();
+    if (scene.output.mesh != OutputSpec::Mesh::None) writeSurfaceMesh(scene, state, dir);
+}
+
+VdbFileCopy copyFrame(const Scene& scene, const SimState& state, const std::string& dir)
+{
+    const auto all = [](ParticleKind) { return true; };
+    FileGrids grids;
     for (const std::string& channel : scene.output.channels) {
         if (channel == "surface") {
-            grids.push_back(closedSurface(state));
+            grids.add(closedSurface(state));
         } else if (channel == "vel") {
-            grids.push_back(cellCentredVelocity(state));
+            grids.add(cellCentredVelocity(state));
         } else if (channel == "vel_mac") {
-            Vec3fGrid::Ptr g = state.velocity->deepCopy();
-            g->setName("vel_mac");
-            grids.push_back(g);
+            grids.add(renamedCopy(*state.velocity, "vel_mac"));
         } else if (channel == "pressure" && state.pressure) {
-            FloatGrid::Ptr g = state.pressure->deepCopy();
-            g->setName("pressure");
-            grids.push_back(g);
+            grids.add(renamedCopy(*state.pressure, "pressure"));
         } else if (channel == "spray" && scene.spray.enabled()) {
             // With SPH: its particles (one-way: not the level set's ballistic removed markers).
-            grids.push_back(toPointsGrid(state.spray, *state.xform, channel,
-                                         [](ParticleKind) { return true; }, false, true));
+            grids.addPoints(state.spray, *state.xform, channel, all, false, true);
         } else if (channel == "spray" || channel == "bubbles") {
             const ParticleKind k = channel == "spray" ? ParticleKind::Spray : ParticleKind::Bubble;
-            grids.push_back(toPointsGrid(state.particles, *state.xform, channel,
-                                         [k](ParticleKind x) { return x == k; }, false, true));
+            grids.addPoints(state.particles, *state.xform, channel,
+                            [k](ParticleKind x) { return x == k; }, false, true);
         } else if (channel == "foam") {
-            grids.push_back(toPointsGrid(state.foam, *state.xform, channel,
-                                         [](ParticleKind) { return true; }, false, true));
+            grids.addPoints(state.foam, *state.xform, channel, all, false, true);
         } else if (channel == "mist" && scene.mist.enabled) {
-            grids.push_back(toPointsGrid(state.mist, *state.xform, channel,
-                                         [](ParticleKind) { return true; }, false, true));
+            grids.addPoints(state.mist, *state.xform, channel, all, false, true);
         } else if (channel == "sph_density" && state.sph.weight) {
-            grids.push_back(sphDensity(scene, state));
+            grids.add(sphDensity(scene, state));
         } else if (channel == "collider" && state.collider) {
-            FloatGrid::Ptr g = state.collider->deepCopy();
-            g->setName("collider");
-            grids.push_back(g);
+            grids.add(renamedCopy(*state.collider, "collider"));
         }
     }
-    for (auto& g : grids) {
-        g->setCreator(std::string("spindrift ") + version());
-        // Renderers need the surface exact; velocities and densities survive 16 bits.
-        g->setSaveFloatAsHalf(scene.output.half && g->getName() != "surface");
-    }
-    writeAtomically(framePath(dir, scene.name, state.frame), grids, fileMetadata(scene, state),
-                    compressionFlags(scene.output.compression));
-    if (scene.output.mesh != OutputSpec::Mesh::None) writeSurfaceMesh(scene, state, dir);
+    const bool half = scene.output.half;
+    return grids.file(
+        framePath(dir, scene.name, state.frame),
+        [half](GridBase& g) {
+            g.setCreator(std::string("spindrift ") + version());
+            // Renderers need the surface exact; velocities and densities survive 16 bits.
+            g.setSaveFloatAsHalf(half && g.getName() != "surface");
+        },
+        fileMetadata(scene, state), compressionFlags(scene.output.compression));
 }
 
 void writeCheckpoint(const Scene& scene, const SimState& state, const std::string& dir)
 {
-    GridPtrVec grids;
-    auto add = [&](GridBase::Ptr g, const char* name) {
-        if (!g) return;
-        g->setName(name);
-        g->setSaveFloatAsHalf(false);
-        grids.push_back(g);
-    };
-    add(state.surface->deepCopy(), "surface");
-    add(state.velocity->deepCopy(), "vel_mac");
-    if (state.pressure) add(state.pressure->deepCopy(), "pressure");
-    if (state.collider) add(state.collider->deepCopy(), "collider");
-    if (state.colliderVelocity) add(state.colliderVelocity->deepCopy(), "collider_velocity");
-    grids.push_back(toPointsGrid(state.particles, *state.xform, "particles",
-                                 [](ParticleKind) { return true; }, true));
-    if (!state.spray.empty())
-        grids.push_back(toPointsGrid(state.spray, *state.xform, "spray_particles",
-                                     [](ParticleKind) { return true; }, true));
-    if (!state.foam.empty())
-        grids.push_back(toPointsGrid(state.foam, *state.xform, "foam_particles",
-                                     [](ParticleKind) { return true; }, true));
+    copyCheckpoint(scene, state, dir).write();
+}
+
+VdbFileCopy copyCheckpoint(const Scene& scene, const SimState& state, const std::string& dir)
+{
+    const auto all = [](ParticleKind) { return true; };
+    FileGrids grids;
+    grids.add(renamedCopy(*state.surface, "surface"));
+    grids.add(renamedCopy(*state.velocity, "vel_mac"));
+    if (state.pressure) grids.add(renamedCopy(*state.pressure, "pressure"));
+    if (state.collider) grids.add(renamedCopy(*state.collider, "collider"));
+    if (state.colliderVelocity)
+        grids.add(renamedCopy(*state.colliderVelocity, "collider_velocity"));
+    grids.addPoints(state.particles, *state.xform, "particles", all, true);
+    if (!state.spray.empty()) grids.addPoints(state.spray, *state.xform, "spray_particles", all, true);
+    if (!state.foam.empty()) grids.addPoints(state.foam, *state.xform, "foam_particles", all, true);
     // Mist: its particles, and the air with its own (coarser) transform, which keeps its
     // momentum from substep to substep.
-    if (!state.mist.empty())
-        grids.push_back(toPointsGrid(state.mist, *state.xform, "mist_particles",
-                                     [](ParticleKind) { return true; }, true));
-    if (state.air) add(state.air->deepCopy(), "air_velocity");
+    if (!state.mist.empty()) grids.addPoints(state.mist, *state.xform, "mist_particles", all, true);
+    if (state.air) grids.add(renamedCopy(*state.air, "air_velocity"));
     MetaMap meta = fileMetadata(scene, state);
     meta.insertMeta("last_reseed_frame", Int32Metadata(state.lastReseedFrame));
     meta.insertMeta("volume_target", DoubleMetadata(state.volumeTarget));
@@ -234,7 +292,9 @@ void writeCheckpoint(const Scene& scene, const SimState& state, const std::strin
     meta.insertMeta("source_carry", StringMetadata(carry));
     meta.insertMeta("cells", Vec3IMetadata(Vec3i(state.cells.x(), state.cells.y(),
                                                  state.cells.z())));
-    writeAtomically(checkpointPath(dir), grids, meta, io::COMPRESS_BLOSC);
+    return grids.file(
+        checkpointPath(dir), [](GridBase& g) { g.setSaveFloatAsHalf(false); }, std::move(meta),
+        io::COMPRESS_BLOSC);
 }
 
 SimState readCheckpoint(const Scene& scene, const std::string& dir)
