@@ -520,14 +520,26 @@ void benchThreadScaling(Report& report, const BenchOptions& options)
     const size_t all = activeThreads(); // all cores, or --threads
     Table& t = report.table("Thread scaling: peer" + std::to_string(cells) + ", first " +
                                 std::to_string(frames) + " frames, 1 thread against " +
-                                std::to_string(all),
-                            {"threads", "s/frame", "speed-up"});
-    report.progress("thread scaling, 1 thread");
-    const double one = peerSecondsPerFrame(cells, frames, 1);
-    t.add({integer(1), num(one, "%.3f"), num(1.0, "%.2f")});
-    report.progress("thread scaling, " + std::to_string(all) + " threads");
-    const double many = peerSecondsPerFrame(cells, frames, all);
-    t.add({integer(all), num(many, "%.3f"), num(one / many, "%.2f")});
+                                std::to_string(all) + ", two runs each, alternating",
+                            {"threads", "s/frame (the faster run)", "runs", "speed-up"});
+    // A shared machine's slow spells stretch a run by a third (one bench read 1.58x, the next
+    // 2.37x): alternate the two and keep each one's faster run, the least disturbed.
+    double runs[2][2];
+    for (int round = 0; round < 2; ++round)
+        for (int k = 0; k < 2; ++k) {
+            const size_t threads = k == 0 ? 1 : all;
+            report.progress("thread scaling, " + std::to_string(threads) + " thread" +
+                            (threads > 1 ? "s" : "") + ", run " + std::to_string(round + 1));
+            runs[k][round] = peerSecondsPerFrame(cells, frames, threads);
+        }
+    const double one = std::min(runs[0][0], runs[0][1]);
+    for (int k = 0; k < 2; ++k) {
+        const double best = std::min(runs[k][0], runs[k][1]);
+        char both[64];
+        std::snprintf(both, sizeof both, "%.3f, %.3f", runs[k][0], runs[k][1]);
+        t.add({integer(k == 0 ? 1 : all), num(best, "%.3f"), Cell(both),
+               num(one / best, "%.2f")});
+    }
 }
 
 std::vector<int> damSizes(const BenchOptions& options)
@@ -652,9 +664,9 @@ void printColumns(Report& report, const ColumnRuns& c)
 void benchCg(Report& report, const BenchOptions& options, double bandwidthGBs)
 {
     Table& t = report.table("Pressure CG to 1e-6 relative residual (|r|inf/|b|inf), liquid "
-                            "cube, open top",
+                            "cube, open top, the faster of two warm solves",
                             {"liquid cells", "preconditioner", "iterations", "solve s", "setup s",
-                             "ns / iteration / cell", "bytes/iteration floor",
+                             "ns / iteration / cell", "bytes/iteration floor", "STREAM GB/s",
                              "x floor (iterations)", "x floor (setup included)"});
     std::vector<int> cubes{64};
     if (!options.quick) cubes.insert(cubes.end(), {128, 256});
@@ -662,11 +674,18 @@ void benchCg(Report& report, const BenchOptions& options, double bandwidthGBs)
         for (const char* pc : {"mg", "ic", "jacobi"}) {
             if (n > 128 && std::string(pc) != "mg") continue;  // minutes each: mg only
             report.progress("CG " + std::to_string(n) + "^3 " + pc);
-            // The second frame's solve: the first pays for fresh memory (page faults, a
-            // third of the multigrid's setup at 64^3), which a running simulation does not.
-            Simulation sim(liquidCube(n, pc, 2));
+            // The second and third frames' solves, the faster kept (as STREAM keeps its
+            // fastest run): the first pays for fresh memory (page faults, a third of the
+            // multigrid's setup at 64^3), which a running simulation does not.
+            Simulation sim(liquidCube(n, pc, 3));
             sim.advanceFrame();
-            const FrameStats st = sim.advanceFrame();
+            const auto perIteration = [](const FrameStats& f) {
+                return (f.pressureSolveSeconds - f.pressureSetupSeconds) /
+                       std::max(1, f.pressureIterationsTotal);
+            };
+            const FrameStats second = sim.advanceFrame();
+            const FrameStats third = sim.advanceFrame();
+            const FrameStats& st = perIteration(third) < perIteration(second) ? third : second;
             const uint64_t cells = std::max<uint64_t>(1, st.pressureUnknowns);
             const int its = std::max(1, st.pressureIterationsTotal);
             // The iterations alone, and with the preconditioner's setup spread over them.
@@ -674,12 +693,16 @@ void benchCg(Report& report, const BenchOptions& options, double bandwidthGBs)
             const double perItSetup = st.pressureSolveSeconds / its;
             const double bytes =
                 pcgBytesPerIteration(st.pressureUnknowns, std::string(pc) == "mg");
-            const double floorSeconds = bandwidthGBs > 0 ? bytes / (bandwidthGBs * 1e9) : 0.0;
+            // The bandwidth again beside the solve, the faster reading kept: a shared
+            // machine's bandwidth swings within minutes (one bench's first reading was 49
+            // GB/s, which put Jacobi under its floor), and the faster one is the stricter floor.
+            const double gbs = std::max(bandwidthGBs, streamTriadGBs());
+            const double floorSeconds = gbs > 0 ? bytes / (gbs * 1e9) : 0.0;
             t.add({std::to_string(st.pressureUnknowns) + " (" + std::to_string(n) + "^3)", pc,
                    integer(uint64_t(st.pressureIterationsTotal)),
                    num(st.pressureSolveSeconds, "%.2f"), num(st.pressureSetupSeconds, "%.3f"),
                    num(perIt / double(cells) * 1e9, "%.1f"), num(bytes, "%.3g"),
-                   floorSeconds > 0 ? num(perIt / floorSeconds, "%.1f") : Cell(""),
+                   num(gbs, "%.1f"), floorSeconds > 0 ? num(perIt / floorSeconds, "%.1f") : Cell(""),
                    floorSeconds > 0 ? num(perItSetup / floorSeconds, "%.1f") : Cell("")});
         }
 }
