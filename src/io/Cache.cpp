@@ -292,9 +292,12 @@ VdbFileCopy copyCheckpoint(const Scene& scene, const SimState& state, const std:
     meta.insertMeta("source_carry", StringMetadata(carry));
     meta.insertMeta("cells", Vec3IMetadata(Vec3i(state.cells.x(), state.cells.y(),
                                                  state.cells.z())));
+    // Uncompressed: the checkpoint is one file, rewritten every frame, read only to resume,
+    // and its LZ4 was most of a frame's writing (peer64's whole run -4.5 % without it, the
+    // file 2.4x larger: 48 MB against 20).
     return grids.file(
         checkpointPath(dir), [](GridBase& g) { g.setSaveFloatAsHalf(false); }, std::move(meta),
-        io::COMPRESS_BLOSC);
+        io::COMPRESS_ACTIVE_MASK);
 }
 
 SimState readCheckpoint(const Scene& scene, const std::string& dir)
