@@ -11,27 +11,51 @@ namespace spindrift {
 
 using namespace openvdb;
 
+namespace {
+
+/// One attribute of the particles a filter took, read in place through PointAttributeVector's
+/// interface, so nothing is copied: @a picked lists the particles, or is null for all of them.
+template<typename T, typename Source>
+class PickedAttribute {
+public:
+    using PosType = T;
+    using value_type = T;
+    PickedAttribute(const std::vector<Source>& data, const std::vector<size_t>* picked)
+        : mData(data), mPicked(picked)
+    {
+    }
+    size_t size() const { return mPicked ? mPicked->size() : mData.size(); }
+    void getPos(size_t n, T& xyz) const { xyz = at(n); }
+    void get(T& value, size_t n) const { value = at(n); }
+    void get(T& value, size_t n, Index) const { value = at(n); }
+
+private:
+    T at(size_t n) const { return static_cast<T>(mData[mPicked ? (*mPicked)[n] : n]); }
+    const std::vector<Source>& mData;
+    const std::vector<size_t>* mPicked;
+};
+
+} // namespace
+
 points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transform& xform,
                                         const std::string& name,
                                         const std::function<bool(ParticleKind)>& filter,
                                         bool withKind, bool withAge)
 {
-    std::vector<Vec3R> pos;
-    std::vector<Vec3f> vel;
-    std::vector<float> pscale;
-    std::vector<int64_t> id;
-    std::vector<int32_t> kind;
-    std::vector<float> age;
-    for (size_t i = 0; i < p.size(); ++i) {
-        if (!filter(p.kind[i])) continue;
-        pos.emplace_back(p.position[i]);
-        vel.push_back(p.velocity[i]);
-        pscale.push_back(p.radius[i]);
-        id.push_back(p.id[i]);
-        kind.push_back(int32_t(p.kind[i]));
-        age.push_back(p.age[i]);
-    }
-    const points::PointAttributeVector<Vec3R> positions(pos);
+    std::vector<size_t> pickedList;
+    const std::vector<size_t>* picked = nullptr; // all of them
+    for (size_t i = 0; i < p.size(); ++i)
+        if (!filter(p.kind[i])) {
+            for (size_t j = 0; j < p.size(); ++j)
+                if (filter(p.kind[j])) pickedList.push_back(j);
+            picked = &pickedList;
+            break;
+        }
+    const PickedAttribute<Vec3R, Vec3f> positions(p.position, picked);
+    const PickedAttribute<Vec3f, Vec3f> vel(p.velocity, picked);
+    const PickedAttribute<float, float> pscale(p.radius, picked), age(p.age, picked);
+    const PickedAttribute<int64_t, int64_t> id(p.id, picked);
+    const PickedAttribute<int32_t, ParticleKind> kind(p.kind, picked);
     auto index = tools::createPointIndexGrid<tools::PointIndexGrid>(positions, xform);
     // Checkpoints keep positions exact; caches store them as 16-bit fixed point within the
     // voxel (a step of dx / 65536, well under a micrometre at film resolutions).
@@ -43,21 +67,18 @@ points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transf
     grid->setName(name);
     auto& tree = grid->tree();
     points::appendAttribute<Vec3f>(tree, "v");
-    points::populateAttribute(tree, index->tree(), "v", points::PointAttributeVector<Vec3f>(vel));
+    points::populateAttribute(tree, index->tree(), "v", vel);
     points::appendAttribute<float>(tree, "pscale");
-    points::populateAttribute(tree, index->tree(), "pscale",
-                              points::PointAttributeVector<float>(pscale));
+    points::populateAttribute(tree, index->tree(), "pscale", pscale);
     points::appendAttribute<int64_t>(tree, "id");
-    points::populateAttribute(tree, index->tree(), "id", points::PointAttributeVector<int64_t>(id));
+    points::populateAttribute(tree, index->tree(), "id", id);
     if (withAge || withKind) {
         points::appendAttribute<float>(tree, "age");
-        points::populateAttribute(tree, index->tree(), "age",
-                                  points::PointAttributeVector<float>(age));
+        points::populateAttribute(tree, index->tree(), "age", age);
     }
     if (withKind) {
         points::appendAttribute<int32_t>(tree, "kind");
-        points::populateAttribute(tree, index->tree(), "kind",
-                                  points::PointAttributeVector<int32_t>(kind));
+        points::populateAttribute(tree, index->tree(), "kind", kind);
         grid->insertMeta("next_id", Int64Metadata(p.nextId));
     }
     return grid;
