@@ -5,6 +5,7 @@
 #include <openvdb/points/PointConversion.h>
 #include <openvdb/tools/PointIndexGrid.h>
 
+#include <algorithm>
 #include <memory>
 
 namespace spindrift {
@@ -44,13 +45,11 @@ points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transf
 {
     std::vector<size_t> pickedList;
     const std::vector<size_t>* picked = nullptr; // all of them
-    for (size_t i = 0; i < p.size(); ++i)
-        if (!filter(p.kind[i])) {
-            for (size_t j = 0; j < p.size(); ++j)
-                if (filter(p.kind[j])) pickedList.push_back(j);
-            picked = &pickedList;
-            break;
-        }
+    if (!std::all_of(p.kind.begin(), p.kind.end(), filter)) {
+        for (size_t i = 0; i < p.size(); ++i)
+            if (filter(p.kind[i])) pickedList.push_back(i);
+        picked = &pickedList;
+    }
     const PickedAttribute<Vec3R, Vec3f> positions(p.position, picked);
     const PickedAttribute<Vec3f, Vec3f> vel(p.velocity, picked);
     const PickedAttribute<float, float> pscale(p.radius, picked), age(p.age, picked);
