@@ -195,6 +195,7 @@ DamResult runDam(int cells, double scale, int frames, bool pls = true,
 struct ChildRun {
     bool ok = false;
     double secondsPerFrame = 0, peakMB = 0;
+    double wallSeconds = 0; ///< the whole child process: start-up, frames, writes
     int substeps = 0;
     uint64_t voxels = 0;  ///< level set and velocity active voxels, last frame
 };
@@ -220,8 +221,10 @@ ChildRun runSceneInChild(const std::string& scenePath, const std::vector<std::st
     posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
     pid_t pid = -1;
     int status = 1;
+    const auto start = std::chrono::steady_clock::now();
     if (posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), environ) == 0)
         waitpid(pid, &status, 0);
+    r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     posix_spawn_file_actions_destroy(&fa);
     std::ifstream in(dir / "out" / "report.json");
     if (status == 0 && in) {
@@ -371,7 +374,7 @@ double pcgBytesPerIteration(uint64_t n, bool multigrid)
 
 /// The peer comparison's case: a 1 m cube tank walled on all six sides, a 0.25 x 0.5 x 1 m dam
 /// against x-, 30 fps, @a cells across; every other key at its default (particle level set on).
-Scene peerTank(int cells, int frames)
+std::string peerTankJson(int cells, int frames)
 {
     char text[800];
     std::snprintf(text, sizeof(text), R"({ "name": "bench_peer",
@@ -380,8 +383,10 @@ Scene peerTank(int cells, int frames)
         "time": { "fps": 30, "frames": %d },
         "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.25,0.5,1] } ] } })",
                   1.0 / cells, frames);
-    return parseScene(text, "/");
+    return text;
 }
+
+Scene peerTank(int cells, int frames) { return parseScene(peerTankJson(cells, frames), "/"); }
 
 /// Mantaflow on the same case, measured earlier on this machine, and what Spindrift aims at.
 struct PeerCase {
@@ -660,6 +665,43 @@ void printColumns(Report& report, const ColumnRuns& c)
                    "%.2f")});
 }
 
+/// A peer case as a user runs it: `spindrift run` in a child process, with its cache,
+/// checkpoint and report written (the peer rows time the frames alone).
+struct WholeRun {
+    const char* name;
+    int frames;
+    ChildRun run;
+};
+
+std::vector<WholeRun> runPeersWhole(const BenchOptions& options, const Report& report)
+{
+    std::vector<WholeRun> runs;
+    for (const PeerCase& c : kPeers) {
+        if (options.quick && c.cells > 64) continue;
+        const int frames = options.quick ? 8 : c.frames;
+        report.progress(std::string(c.name) + " through `run` (child process)");
+        runs.push_back({c.name, frames, runInChild(peerTankJson(c.cells, frames))});
+    }
+    return runs;
+}
+
+void printPeersWhole(Report& report, const std::vector<WholeRun>& runs)
+{
+    Table& t = report.table("Peer runs as a user runs them: `spindrift run` in a child process, "
+                            "frames, checkpoints and report written",
+                            {"scene", "frames", "whole run s", "whole run s/frame",
+                             "frames' s/frame", "peak MB"});
+    for (const WholeRun& w : runs) {
+        if (!w.run.ok) {
+            t.add({w.name, integer(w.frames), "failed", "", "", ""});
+            continue;
+        }
+        t.add({w.name, integer(w.frames), num(w.run.wallSeconds, "%.2f"),
+               num(w.run.wallSeconds / w.frames, "%.3f"), num(w.run.secondsPerFrame, "%.3f"),
+               num(w.run.peakMB, "%.0f")});
+    }
+}
+
 /// CG cost per preconditioner, against the floor the machine's bandwidth sets per iteration.
 void benchCg(Report& report, const BenchOptions& options, double bandwidthGBs)
 {
@@ -841,14 +883,16 @@ void benchSph(Report& report, const BenchOptions& options)
 int runBenchmarks(const BenchOptions& options, std::FILE* out)
 {
     Report report(out, options.json);
-    // The column's child runs first, while this process is small: exec keeps the parent's
-    // high-water mark in a spawned child's ru_maxrss, so later children would report our peak.
+    // The child runs first, while this process is small: exec keeps the parent's high-water
+    // mark in a spawned child's ru_maxrss, so later children would report our peak.
     const ColumnRuns column = runColumns(options, report);
+    const std::vector<WholeRun> whole = runPeersWhole(options, report);
     // Also starts TBB's workers, so the first peer run does not pay for it.
     report.progress("STREAM triad");
     const double bandwidthGBs = streamTriadGBs();
 
     benchPeers(report, options);
+    printPeersWhole(report, whole);
     printBandwidth(report, bandwidthGBs);
     benchThreadScaling(report, options);
     benchDamBreak(report, options);
