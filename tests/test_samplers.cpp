@@ -120,7 +120,10 @@ TEST(LeafCachedSamplers, BlockVelocityEqualsItsThreeComponentSamplesBitwise)
     for (int n = 0; n < 5000; ++n) {
         const Vec3d p(around(rng), around(rng), around(rng));
         const Vec3d v = block.velocity(p);
-        for (int a = 0; a < 3; ++a) ASSERT_EQ(float(v[a]), sampleComponent(acc, a, p)) << p;
+        // Compared in double: the traces use the components as doubles, so a float rounding
+        // the compiler dropped would change them though float(v[a]) still agreed.
+        for (int a = 0; a < 3; ++a)
+            ASSERT_EQ(v[a], double(sampleComponent(acc, a, p))) << "component " << a << " at " << p;
     }
 }
 

@@ -72,16 +72,10 @@ public:
     }
 
     /// True if the 2x2x2 stencil from @a c lies in the block.
-    bool holds(const openvdb::Coord& c) const { return holdsVoxel(c) && holdsVoxel(c.offsetBy(1)); }
+    bool holds(const openvdb::Coord& c) const { return holdsBox(c, c.offsetBy(1)); }
 
     /// True if voxel @a c lies in the block.
-    bool holdsVoxel(const openvdb::Coord& c) const
-    {
-        if (!mLoaded) return false;
-        for (int d = 0; d < 3; ++d)
-            if (c[d] < mOrigin[d] || c[d] >= mOrigin[d] + mSide) return false;
-        return true;
-    }
+    bool holdsVoxel(const openvdb::Coord& c) const { return holdsBox(c, c); }
 
     /// For samples in leaf order: true if the stencil from @a c is in the block, after moving
     /// the block to @a c's leaf once kReloadAfter samples in a row have missed it. One miss is
@@ -95,6 +89,26 @@ public:
         }
         if (!mLoaded || ++mMisses >= kReloadAfter) load(leafOf(c));
         return holds(c);
+    }
+
+    /// follow() for a sample whose stencils all lie in the box [@a lo, @a hi]: true (and the
+    /// miss count reset, as follow() on each stencil would) when the block holds the box.
+    bool followBox(const openvdb::Coord& lo, const openvdb::Coord& hi)
+    {
+        if (!holdsBox(lo, hi)) return false;
+        mMisses = 0;
+        return true;
+    }
+
+    /// True if the block holds every voxel of the box [@a lo, @a hi].
+    bool holdsBox(const openvdb::Coord& lo, const openvdb::Coord& hi) const
+    {
+        // Unsigned offsets: one compare per bound and axis (a negative offset wraps high).
+        const unsigned side = unsigned(mSide);
+        return mLoaded && unsigned(lo[0] - mOrigin[0]) < side &&
+               unsigned(lo[1] - mOrigin[1]) < side && unsigned(lo[2] - mOrigin[2]) < side &&
+               unsigned(hi[0] - mOrigin[0]) < side && unsigned(hi[1] - mOrigin[1]) < side &&
+               unsigned(hi[2] - mOrigin[2]) < side;
     }
 
     /// The stencil's first value (@a c, which holds() must accept) and the strides to the

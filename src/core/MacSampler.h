@@ -17,13 +17,38 @@
 
 namespace spindrift {
 
+/// @a x, held as a float. GCC 12 compiles C++ with -fexcess-precision=fast, under which its
+/// vectoriser may drop a double's rounding to float when the float is widened again at once
+/// (seen in the velocity samples, whose components the traces use as doubles): the samplers
+/// must agree bitwise, so the rounded value is pinned in a register the compiler cannot see
+/// through.
+inline float keepFloat(float x)
+{
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    asm("" : "+x"(x));
+#elif defined(__GNUC__) && defined(__aarch64__)
+    asm("" : "+w"(x));
+#endif
+    return x;
+}
+
 /// The trilinear interpolation every MAC sample uses (in double, so samplers agree bitwise).
-inline float interpolateStencil(const float (&v)[2][2][2], const openvdb::Vec3d& f)
+/// Always inlined: as a call it cost a velocity sample as much as the arithmetic (the stencil
+/// went through memory).
+[[gnu::always_inline]] inline double interpolateStencilUnrounded(const float (&v)[2][2][2],
+                                                                 const openvdb::Vec3d& f)
 {
     auto lerp = [](double x, double y, double t) { return x + (y - x) * t; };
     const double z00 = lerp(v[0][0][0], v[0][0][1], f[2]), z01 = lerp(v[0][1][0], v[0][1][1], f[2]);
     const double z10 = lerp(v[1][0][0], v[1][0][1], f[2]), z11 = lerp(v[1][1][0], v[1][1][1], f[2]);
-    return float(lerp(lerp(z00, z01, f[1]), lerp(z10, z11, f[1]), f[0]));
+    return lerp(lerp(z00, z01, f[1]), lerp(z10, z11, f[1]), f[0]);
+}
+
+/// interpolateStencilUnrounded, rounded to the float every sampler returns.
+[[gnu::always_inline]] inline float interpolateStencil(const float (&v)[2][2][2],
+                                                       const openvdb::Vec3d& f)
+{
+    return keepFloat(float(interpolateStencilUnrounded(v, f)));
 }
 
 /// The min and max of a stencil's 8 values (MacCormack's clamp), into whichever is given.
@@ -114,6 +139,10 @@ public:
     openvdb::Vec3d velocity(const openvdb::Vec3d& p) { return sample<false>(p); }
     /// velocity(p) for samples in leaf order: the block follows them (LeafBlock::follow).
     openvdb::Vec3d followingVelocity(const openvdb::Vec3d& p) { return sample<true>(p); }
+    /// followingVelocity(p) in float: the same values (each component is a float), with
+    /// their one rounding where the vector is made (no pinned roundings, which keep the three
+    /// components' arithmetic apart).
+    openvdb::Vec3f followingVelocityF(const openvdb::Vec3d& p) { return sample<true, openvdb::Vec3f>(p); }
     openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>& accessor() { return mBlock.accessor(); }
 
     /// The sample from a stencil known to lie in the block (@a q shifted, @a c its floor).
@@ -134,11 +163,24 @@ private:
     using Block = LeafBlock<openvdb::Vec3fTree>;
 
     /// Component a's stencil starts at floor(p + 0.5 e_a), which is floor(p) but along a.
-    template<bool Follow>
-    openvdb::Vec3d sample(const openvdb::Vec3d& p)
+    template<bool Follow, typename Out = openvdb::Vec3d>
+    Out sample(const openvdb::Vec3d& p)
     {
+        using Real = typename Out::ValueType;
+        constexpr bool kPin = std::is_same_v<Real, double>; // a float result rounds itself
         const openvdb::Coord lo = floorCoord(p);
-        openvdb::Vec3d out;
+        Out out;
+        // Every component's stencil lies in [lo, lo + 2]. One test serves the three, with the
+        // answer (and the block's state after) each of theirs would have given.
+        const openvdb::Coord hi = lo.offsetBy(2);
+        if (Follow ? mBlock.followBox(lo, hi) : mBlock.holdsBox(lo, hi)) {
+            const openvdb::Vec3f* base = mBlock.at(lo);
+            const openvdb::Vec3d f(p[0] - lo[0], p[1] - lo[1], p[2] - lo[2]);
+            out[0] = Real(componentFrom<0, kPin>(base, p, lo, f));
+            out[1] = Real(componentFrom<1, kPin>(base, p, lo, f));
+            out[2] = Real(componentFrom<2, kPin>(base, p, lo, f));
+            return out;
+        }
         for (int a = 0; a < 3; ++a) {
             openvdb::Vec3d q = p;
             q[a] += 0.5;
@@ -148,6 +190,27 @@ private:
             out[a] = inBlock ? componentInBlock(a, q, c) : sampleComponent(accessor(), a, p);
         }
         return out;
+    }
+
+    /// componentInBlock(A, q, c) with q = p + 0.5 e_A and c its floor, for a block that holds
+    /// [lo, lo + 2] (@a base = at(lo), @a f = p - lo): the same values in the same order, the
+    /// component and the strides known at compile time.
+    template<int A, bool Pin>
+    double componentFrom(const openvdb::Vec3f* base, const openvdb::Vec3d& p,
+                         const openvdb::Coord& lo, openvdb::Vec3d f) const
+    {
+        const double qa = p[A] + 0.5;
+        const int ca = int(std::floor(qa));
+        f[A] = qa - ca;
+        const size_t sx = mBlock.strideX(), sy = mBlock.strideY();
+        const size_t stride = A == 0 ? sx : A == 1 ? sy : 1;
+        const openvdb::Vec3f* b = base + size_t(ca - lo[A]) * stride;
+        float v[2][2][2];
+        for (int i = 0; i < 2; ++i)
+            for (int j = 0; j < 2; ++j)
+                for (int k = 0; k < 2; ++k) v[i][j][k] = b[i * sx + j * sy + k][A];
+        // Unpinned, the value is rounded by the caller's float (its only use).
+        return Pin ? double(interpolateStencil(v, f)) : interpolateStencilUnrounded(v, f);
     }
 
     Block mBlock;
@@ -164,8 +227,7 @@ public:
     }
     openvdb::Vec3f operator()(const openvdb::Vec3f& world)
     {
-        // Each component is a float: the conversions through double are exact.
-        return openvdb::Vec3f(mBlock.followingVelocity(mToIndex(openvdb::Vec3d(world))));
+        return mBlock.followingVelocityF(mToIndex(openvdb::Vec3d(world)));
     }
 
 private:
