@@ -32,6 +32,16 @@ inline float keepFloat(float x)
     return x;
 }
 
+/// keepFloat for three floats at once.
+inline void keepFloats(float& x, float& y, float& z)
+{
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+    asm("" : "+x"(x), "+x"(y), "+x"(z));
+#elif defined(__GNUC__) && defined(__aarch64__)
+    asm("" : "+w"(x), "+w"(y), "+w"(z));
+#endif
+}
+
 /// The trilinear interpolation every MAC sample uses (in double, so samplers agree bitwise).
 /// Always inlined: as a call it cost a velocity sample as much as the arithmetic (the stencil
 /// went through memory).
@@ -176,9 +186,16 @@ private:
         if (Follow ? mBlock.followBox(lo, hi) : mBlock.holdsBox(lo, hi)) {
             const openvdb::Vec3f* base = mBlock.at(lo);
             const openvdb::Vec3d f(p[0] - lo[0], p[1] - lo[1], p[2] - lo[2]);
-            out[0] = Real(componentFrom<0, kPin>(base, p, lo, f));
-            out[1] = Real(componentFrom<1, kPin>(base, p, lo, f));
-            out[2] = Real(componentFrom<2, kPin>(base, p, lo, f));
+            const double x = componentFrom<0>(base, p, lo, f), y = componentFrom<1>(base, p, lo, f),
+                         z = componentFrom<2>(base, p, lo, f);
+            if constexpr (kPin) {
+                // Each rounded to float (pinned together, so the three sums may share registers).
+                float fx = float(x), fy = float(y), fz = float(z);
+                keepFloats(fx, fy, fz);
+                out = Out(fx, fy, fz);
+            } else {
+                out = Out(Real(x), Real(y), Real(z)); // a float result rounds itself
+            }
             return out;
         }
         for (int a = 0; a < 3; ++a) {
@@ -195,7 +212,7 @@ private:
     /// componentInBlock(A, q, c) with q = p + 0.5 e_A and c its floor, for a block that holds
     /// [lo, lo + 2] (@a base = at(lo), @a f = p - lo): the same values in the same order, the
     /// component and the strides known at compile time.
-    template<int A, bool Pin>
+    template<int A>
     double componentFrom(const openvdb::Vec3f* base, const openvdb::Vec3d& p,
                          const openvdb::Coord& lo, openvdb::Vec3d f) const
     {
@@ -209,8 +226,7 @@ private:
         for (int i = 0; i < 2; ++i)
             for (int j = 0; j < 2; ++j)
                 for (int k = 0; k < 2; ++k) v[i][j][k] = b[i * sx + j * sy + k][A];
-        // Unpinned, the value is rounded by the caller's float (its only use).
-        return Pin ? double(interpolateStencil(v, f)) : interpolateStencilUnrounded(v, f);
+        return interpolateStencilUnrounded(v, f); // the caller rounds it to float
     }
 
     Block mBlock;
