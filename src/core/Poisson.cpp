@@ -16,7 +16,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <deque>
 #include <memory>
 
 namespace spindrift {
@@ -137,25 +136,25 @@ math::pcg::State continueSolve(const StencilProduct& A, const Vector& b, Vector&
 void fixNeumannBodies(Matrix& A, Vector& b, const std::vector<uint8_t>& dirichlet)
 {
     const Index32 n = A.numRows();
-    std::vector<int32_t> label(n, -1);
+    std::vector<uint8_t> seen(n, 0);
+    // A breadth-first walk per body. The body's list is its own queue: rows join it in the
+    // order they are reached, which is the order they are taken from it.
     std::vector<Index32> body;
-    std::deque<Index32> queue;
+    body.reserve(n);
     for (Index32 seed = 0; seed < n; ++seed) {
-        if (label[seed] >= 0) continue;
+        if (seen[seed]) continue;
         body.clear();
         bool open = false;
-        label[seed] = 1;
-        queue.push_back(seed);
-        while (!queue.empty()) {
-            const Index32 r = queue.front();
-            queue.pop_front();
-            body.push_back(r);
+        seen[seed] = 1;
+        body.push_back(seed);
+        for (size_t head = 0; head < body.size(); ++head) {
+            const Index32 r = body[head];
             open = open || dirichlet[r];
             const auto row = A.getConstRow(r);
             for (auto it = row.cbegin(); it; ++it)
-                if (label[it.column()] < 0) {
-                    label[it.column()] = 1;
-                    queue.push_back(it.column());
+                if (!seen[it.column()]) {
+                    seen[it.column()] = 1;
+                    body.push_back(it.column());
                 }
         }
         if (open) continue;
