@@ -679,6 +679,47 @@ TEST(Particles, SortByLeafGivesTheLeafThenIdOrderFromShuffledAndFromNearlySorted
     expectLeafIdOrder(shuffled);
 }
 
+TEST(ParticleLevelSet, CompactionKeepsTheFlaggedParticlesInOrderAcrossItsParallelChunks)
+{
+    // 300k particles (the compaction works in chunks of 65,536 after the first deleted one):
+    // scattered deletions, a run of deletions across a chunk boundary, a wholly deleted chunk
+    // and the last particle deleted. The survivors must be exactly those flagged, in their
+    // order, each with all of its attributes.
+    const size_t n = 300000;
+    ParticleSet set;
+    for (size_t i = 0; i < n; ++i) {
+        const float f = float(i);
+        set.add(openvdb::Vec3f(f, -f, 0.5f * f), openvdb::Vec3f(0, f, 0), 1e-3f * f,
+                i % 2 ? ParticleKind::Negative : ParticleKind::Positive);
+        set.age.back() = 2.0f * f;
+    }
+    std::mt19937 rng(17);
+    std::vector<uint8_t> keep(n, 1);
+    for (size_t i = 1000; i < n; ++i) keep[i] = rng() % 7 != 0;
+    for (size_t i = 130000; i < 140000; ++i) keep[i] = 0;    // across the second boundary
+    for (size_t i = 200000; i < 270000; ++i) keep[i] = 0;    // a whole chunk and more
+    keep[n - 1] = 0;
+    std::vector<int64_t> expected;
+    for (size_t i = 0; i < n; ++i)
+        if (keep[i]) expected.push_back(set.id[i]);
+    set.compact(keep);
+    ASSERT_EQ(set.size(), expected.size());
+    for (size_t k = 0; k < set.size(); ++k) {
+        ASSERT_EQ(set.id[k], expected[k]) << k;
+        const float f = float(set.id[k]); // every particle was made from its index, its id
+        ASSERT_EQ(set.position[k], openvdb::Vec3f(f, -f, 0.5f * f)) << k;
+        ASSERT_EQ(set.velocity[k], openvdb::Vec3f(0, f, 0)) << k;
+        ASSERT_EQ(set.radius[k], 1e-3f * f) << k;
+        ASSERT_EQ(set.age[k], 2.0f * f) << k;
+        ASSERT_EQ(set.kind[k], set.id[k] % 2 ? ParticleKind::Negative : ParticleKind::Positive);
+    }
+    // Nothing flagged off: nothing moves.
+    const ParticleSet before = set;
+    set.compact(std::vector<uint8_t>(set.size(), 1));
+    EXPECT_EQ(set.id, before.id);
+    EXPECT_EQ(set.position, before.position);
+}
+
 TEST(ParticleLevelSet, MovingAKindToAnotherSetKeepsEveryAttributeAndBothOrders)
 {
     // Five markers and three spray particles interleaved; the spray moves to a set that holds

@@ -147,12 +147,13 @@ public:
     }
     /// (component(0, p), component(1, p), component(2, p)), sharing their floors.
     openvdb::Vec3d velocity(const openvdb::Vec3d& p) { return sample<false>(p); }
-    /// velocity(p) for samples in leaf order: the block follows them (LeafBlock::follow).
-    openvdb::Vec3d followingVelocity(const openvdb::Vec3d& p) { return sample<true>(p); }
-    /// followingVelocity(p) in float: the same values (each component is a float), with
-    /// their one rounding where the vector is made (no pinned roundings, which keep the three
-    /// components' arithmetic apart).
-    openvdb::Vec3f followingVelocityF(const openvdb::Vec3d& p) { return sample<true, openvdb::Vec3f>(p); }
+    /// velocity(p) in float, for samples in leaf order: the block follows them
+    /// (LeafBlock::follow). The same values (each component is a float), rounded once, where
+    /// the vector is made, rather than pinned one by one.
+    openvdb::Vec3f followingVelocity(const openvdb::Vec3d& p)
+    {
+        return sample<true, openvdb::Vec3f>(p);
+    }
     openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>& accessor() { return mBlock.accessor(); }
 
     /// The sample from a stencil known to lie in the block (@a q shifted, @a c its floor).
@@ -243,7 +244,7 @@ public:
     }
     openvdb::Vec3f operator()(const openvdb::Vec3f& world)
     {
-        return mBlock.followingVelocityF(mToIndex(openvdb::Vec3d(world)));
+        return mBlock.followingVelocity(mToIndex(openvdb::Vec3d(world)));
     }
 
 private:

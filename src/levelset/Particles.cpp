@@ -56,16 +56,54 @@ void resizeAll(ParticleSet& p, size_t n)
     p.kind.resize(n);
     p.age.resize(n);
 }
+
+/// The @a n particles from slot @a from into slots from @a to on (to < from: a run closing up).
+void moveRun(ParticleSet& p, size_t to, size_t from, size_t n)
+{
+    const auto run = [&](auto& v) {
+        std::copy(v.begin() + std::ptrdiff_t(from), v.begin() + std::ptrdiff_t(from + n),
+                  v.begin() + std::ptrdiff_t(to));
+    };
+    run(p.position);
+    run(p.velocity);
+    run(p.radius);
+    run(p.id);
+    run(p.kind);
+    run(p.age);
+}
 } // namespace
 
 void ParticleSet::compact(const std::vector<uint8_t>& keep)
 {
     // Particles before the first deleted one stay where they are.
-    size_t out = 0;
-    while (out < size() && keep[out]) ++out;
-    for (size_t i = out; i < size(); ++i)
-        if (keep[i]) keepAt(*this, out++, i);
-    resizeAll(*this, out);
+    const size_t n = size();
+    size_t first = 0;
+    while (first < n && keep[first]) ++first;
+    if (first < n) {
+        // In parallel, each chunk after the first gap closes up towards its own start; then the
+        // chunks' runs close up, left to right (each run moves before the next one lands on
+        // it). The particles keep their order, as in one serial pass.
+        constexpr size_t kChunk = size_t(1) << 16;
+        const size_t chunks = (n - first + kChunk - 1) / kChunk;
+        std::vector<size_t> kept(chunks);
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            const size_t begin = first + c * kChunk, end = std::min(n, begin + kChunk);
+            size_t out = begin;
+            for (size_t i = begin; i < end; ++i)
+                if (keep[i]) {
+                    if (out != i) keepAt(*this, out, i);
+                    ++out;
+                }
+            kept[c] = out - begin;
+        });
+        size_t out = first;
+        for (size_t c = 0; c < chunks; ++c) {
+            const size_t begin = first + c * kChunk;
+            if (out != begin && kept[c] > 0) moveRun(*this, out, begin, kept[c]);
+            out += kept[c];
+        }
+        resizeAll(*this, out);
+    }
     buckets.clear();
 }
 
