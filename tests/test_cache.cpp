@@ -16,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -234,14 +235,22 @@ TEST(FrameWriter, JobsRunInOrderOneAtATimeAndAllBeforeFinishReturns)
     EXPECT_EQ(overlap.load(), 0);
 }
 
+namespace {
+/// A job that takes @a ms milliseconds, then sets @a done.
+std::function<void()> slowJob(std::atomic<bool>& done, int ms)
+{
+    return [&done, ms] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+        done = true;
+    };
+}
+} // namespace
+
 TEST(FrameWriter, SubmitWaitsForThePreviousJobSoOneFramesCopiesAreHeldAtMost)
 {
     std::atomic<bool> firstDone{false};
     FrameWriter writer;
-    writer.submit([&] {
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        firstDone = true;
-    });
+    writer.submit(slowJob(firstDone, 50));
     writer.submit([] {});
     // The second submit returned: the first job had finished (and released what it held).
     EXPECT_TRUE(firstDone.load());
@@ -268,10 +277,7 @@ TEST(FrameWriter, DestroyingItPublishesTheJobInHand)
     std::atomic<bool> done{false};
     {
         FrameWriter writer;
-        writer.submit([&] {
-            std::this_thread::sleep_for(std::chrono::milliseconds(30));
-            done = true;
-        });
+        writer.submit(slowJob(done, 30));
     }
     EXPECT_TRUE(done.load());
 }

@@ -32,16 +32,6 @@ inline float keepFloat(float x)
     return x;
 }
 
-/// keepFloat for three floats at once.
-inline void keepFloats(float& x, float& y, float& z)
-{
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-    asm("" : "+x"(x), "+x"(y), "+x"(z));
-#elif defined(__GNUC__) && defined(__aarch64__)
-    asm("" : "+w"(x), "+w"(y), "+w"(z));
-#endif
-}
-
 /// The trilinear interpolation every MAC sample uses (in double, so samplers agree bitwise).
 /// Always inlined: as a call it cost a velocity sample as much as the arithmetic (the stencil
 /// went through memory).
@@ -160,18 +150,23 @@ public:
     float componentInBlock(int a, const openvdb::Vec3d& q, const openvdb::Coord& c,
                            float* lo = nullptr, float* hi = nullptr) const
     {
-        const openvdb::Vec3f* base = mBlock.at(c);
-        const size_t sx = mBlock.strideX(), sy = mBlock.strideY();
         float v[2][2][2];
-        for (int i = 0; i < 2; ++i)
-            for (int j = 0; j < 2; ++j)
-                for (int k = 0; k < 2; ++k) v[i][j][k] = base[i * sx + j * sy + k][a];
+        stencilOf(mBlock.at(c), a, v);
         stencilExtrema(v, lo, hi);
         return interpolateStencil(v, q - c.asVec3d());
     }
 
 private:
     using Block = LeafBlock<openvdb::Vec3fTree>;
+
+    /// Component @a a of the 2x2x2 stencil whose first voxel is @a base in the block.
+    void stencilOf(const openvdb::Vec3f* base, int a, float (&v)[2][2][2]) const
+    {
+        const size_t sx = mBlock.strideX(), sy = mBlock.strideY();
+        for (int i = 0; i < 2; ++i)
+            for (int j = 0; j < 2; ++j)
+                for (int k = 0; k < 2; ++k) v[i][j][k] = base[i * sx + j * sy + k][a];
+    }
 
     /// Component a's stencil starts at floor(p + 0.5 e_a), which is floor(p) but along a.
     template<bool Follow, typename Out = openvdb::Vec3d>
@@ -190,10 +185,8 @@ private:
             const double x = componentFrom<0>(base, p, lo, f), y = componentFrom<1>(base, p, lo, f),
                          z = componentFrom<2>(base, p, lo, f);
             if constexpr (kPin) {
-                // Each rounded to float (pinned together, so the three sums may share registers).
-                float fx = float(x), fy = float(y), fz = float(z);
-                keepFloats(fx, fy, fz);
-                out = Out(fx, fy, fz);
+                // Each rounded to float, after all three sums (so they may share registers).
+                out = Out(keepFloat(float(x)), keepFloat(float(y)), keepFloat(float(z)));
             } else {
                 out = Out(Real(x), Real(y), Real(z)); // a float result rounds itself
             }
@@ -220,13 +213,9 @@ private:
         const double qa = p[A] + 0.5;
         const int ca = int(std::floor(qa));
         f[A] = qa - ca;
-        const size_t sx = mBlock.strideX(), sy = mBlock.strideY();
-        const size_t stride = A == 0 ? sx : A == 1 ? sy : 1;
-        const openvdb::Vec3f* b = base + size_t(ca - lo[A]) * stride;
+        const size_t stride = A == 0 ? mBlock.strideX() : A == 1 ? mBlock.strideY() : 1;
         float v[2][2][2];
-        for (int i = 0; i < 2; ++i)
-            for (int j = 0; j < 2; ++j)
-                for (int k = 0; k < 2; ++k) v[i][j][k] = b[i * sx + j * sy + k][A];
+        stencilOf(base + size_t(ca - lo[A]) * stride, A, v);
         return interpolateStencilUnrounded(v, f); // the caller rounds it to float
     }
 
