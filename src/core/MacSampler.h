@@ -144,6 +144,41 @@ public:
     {
         return sample<true, openvdb::Vec3f>(p);
     }
+    /// velocity at @a N points: the same values, with the samples' arithmetic interleaved
+    /// when the block holds them all (each alone is a chain of dependent loads and sums;
+    /// several at once keep the core busy).
+    template<int N>
+    void velocities(const openvdb::Vec3d (&p)[N], openvdb::Vec3d (&v)[N])
+    {
+        openvdb::Coord lo[N];
+        bool all = true;
+        for (int i = 0; i < N; ++i) {
+            lo[i] = floorCoord(p[i]);
+            all = all && mBlock.holdsBox(lo[i], lo[i].offsetBy(2));
+        }
+        if (!all) {
+            for (int i = 0; i < N; ++i) v[i] = velocity(p[i]);
+            return;
+        }
+        manyInBlock(p, lo, v);
+    }
+    /// followingVelocity at each of @a N points in turn, as velocities() interleaves them.
+    template<int N>
+    void followingVelocities(const openvdb::Vec3d (&p)[N], openvdb::Vec3f (&v)[N])
+    {
+        openvdb::Coord lo[N];
+        bool all = true;
+        for (int i = 0; i < N; ++i) {
+            lo[i] = floorCoord(p[i]);
+            all = all && (i == 0 ? mBlock.followBox(lo[i], lo[i].offsetBy(2))
+                                 : mBlock.holdsBox(lo[i], lo[i].offsetBy(2)));
+        }
+        if (!all) {
+            for (int i = 0; i < N; ++i) v[i] = followingVelocity(p[i]);
+            return;
+        }
+        manyInBlock(p, lo, v);
+    }
     openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>& accessor() { return mBlock.accessor(); }
 
     /// The sample from a stencil known to lie in the block (@a q shifted, @a c its floor).
@@ -203,6 +238,31 @@ private:
         return out;
     }
 
+    /// sample() at @a N points whose boxes [lo, lo + 2] the block holds, their sums
+    /// interleaved; each point's values and roundings are sample()'s.
+    template<int N, typename Out>
+    void manyInBlock(const openvdb::Vec3d (&p)[N], const openvdb::Coord (&lo)[N],
+                     Out (&out)[N]) const
+    {
+        using Real = typename Out::ValueType;
+        double c[N][3];
+        for (int i = 0; i < N; ++i) {
+            const openvdb::Vec3f* base = mBlock.at(lo[i]);
+            const openvdb::Vec3d f(p[i][0] - lo[i][0], p[i][1] - lo[i][1], p[i][2] - lo[i][2]);
+            c[i][0] = componentFrom<0>(base, p[i], lo[i], f);
+            c[i][1] = componentFrom<1>(base, p[i], lo[i], f);
+            c[i][2] = componentFrom<2>(base, p[i], lo[i], f);
+        }
+        for (int i = 0; i < N; ++i) {
+            if constexpr (std::is_same_v<Real, double>) {
+                out[i] = Out(keepFloat(float(c[i][0])), keepFloat(float(c[i][1])),
+                             keepFloat(float(c[i][2])));
+            } else {
+                out[i] = Out(Real(c[i][0]), Real(c[i][1]), Real(c[i][2])); // rounds itself
+            }
+        }
+    }
+
     /// componentInBlock(A, q, c) with q = p + 0.5 e_A and c its floor, for a block that holds
     /// [lo, lo + 2] (@a base = at(lo), @a f = p - lo): the same values in the same order, the
     /// component and the strides known at compile time.
@@ -234,6 +294,14 @@ public:
     openvdb::Vec3f operator()(const openvdb::Vec3f& world)
     {
         return mBlock.followingVelocity(mToIndex(openvdb::Vec3d(world)));
+    }
+    /// operator() at each of @a N points, the samples interleaved.
+    template<int N>
+    void operator()(const openvdb::Vec3f (&x)[N], openvdb::Vec3f (&v)[N])
+    {
+        openvdb::Vec3d p[N];
+        for (int i = 0; i < N; ++i) p[i] = mToIndex(openvdb::Vec3d(x[i]));
+        mBlock.followingVelocities(p, v);
     }
 
 private:

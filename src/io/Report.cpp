@@ -74,6 +74,7 @@ void RunReport::addFrame(const FrameStats& s)
                        {"foam", s.foamParticles},
                        {"mist", s.mistParticles}}},
         {"pressure", {{"iterations", s.pressureIterations},
+                      {"iterations_total", s.pressureIterationsTotal},
                       {"residual", s.pressureResidual},
                       {"failed_solves", s.pressureFailures}}},
         {"peak_memory_mb", s.peakMemoryMB},

@@ -121,12 +121,34 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
                      bool moveSpray = true, float maxMove = std::numeric_limits<float>::max())
 {
     const float h = float(dt);
+    constexpr size_t kTogether = 4; // markers moved at once
     tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 1024), [&](const auto& r) {
         auto u = makeSampler();
         std::optional<openvdb::FloatGrid::ConstAccessor> phiAcc;
         if (phi) phiAcc.emplace(phi->getConstAccessor());
+        const auto isMarker = [&p](size_t i) {
+            return p.kind[i] == ParticleKind::Negative || p.kind[i] == ParticleKind::Positive;
+        };
         for (size_t i = r.begin(); i != r.end(); ++i) {
             openvdb::Vec3f& x = p.position[i];
+            if (i + kTogether <= r.end() && isMarker(i) && isMarker(i + kTogether - 1)) {
+                openvdb::Vec3f many[kTogether];
+                bool markers = true;
+                for (size_t j = 0; j < kTogether; ++j) {
+                    many[j] = p.position[i + j];
+                    markers = markers && isMarker(i + j);
+                }
+                if (markers) {
+                    // Several markers at once (each moved as alone): their samples overlap.
+                    rk2Paths<int(kTogether)>(
+                        many, h, maxMove,
+                        [&u](const auto& y, auto& v) { sampleMany(u, y, v); }, u,
+                        [](const openvdb::Vec3f& y) { return y; });
+                    for (size_t j = 0; j < kTogether; ++j) p.position[i + j] = many[j];
+                    i += kTogether - 1;
+                    continue;
+                }
+            }
             switch (p.kind[i]) {
             case ParticleKind::Negative:
             case ParticleKind::Positive: {

@@ -49,6 +49,21 @@ Vec3d traceBack(VelocityBlock& vel, const Vec3d& p, double h, const Coord& cells
                    [&](const Vec3d& x) { return clampToDomain(x, cells); });
 }
 
+/// traceBack of the three faces of cell @a ijk (ijk - 0.5 e_a), their samples interleaved
+/// (VelocityBlock::velocities): each face ends where traceBack would take it.
+void traceFaces(VelocityBlock& vel, const Coord& ijk, double h, const Coord& cells,
+                double maxCells, Vec3d (&p)[3])
+{
+    for (int a = 0; a < 3; ++a) {
+        p[a] = ijk.asVec3d();
+        p[a][a] -= 0.5;
+    }
+    rk2Paths<3>(
+        p, -h, maxCells, [&](const Vec3d(&x)[3], Vec3d(&v)[3]) { vel.velocities(x, v); },
+        [&](const Vec3d& x) { return vel.velocity(x); },
+        [&](const Vec3d& x) { return clampToDomain(x, cells); });
+}
+
 /// The halo a leaf's velocity block needs for traces of up to @a cellsMoved cells (a stencil
 /// reaches one cell beyond the trace's end); longer traces fall back to the tree.
 int traceHalo(double cellsMoved) { return std::clamp(int(std::ceil(cellsMoved)) + 1, 2, 6); }
@@ -138,12 +153,17 @@ private:
                                      !(std::abs(phi->getValue(ijk)) < bandWorld) &&
                                      !(solid && solid->getValue(ijk) < bandWorld);
                 Vec3f u = *it, lo(0.0f), hi(0.0f);
+                Vec3d p[3];
+                if (traced == 7) traceFaces(vel, ijk, h, s.cells, mTraceCells, p);
                 for (int a = 0; a < 3; ++a) {
                     if (!(traced & (1 << a))) continue;
-                    Vec3d face = ijk.asVec3d();
-                    face[a] -= 0.5;
-                    const Vec3d p = traceBack(vel, face, h, s.cells, mTraceCells);
-                    u[a] = correct ? vel.component(a, p, &lo[a], &hi[a]) : vel.component(a, p);
+                    if (traced != 7) {
+                        p[a] = ijk.asVec3d();
+                        p[a][a] -= 0.5;
+                        p[a] = traceBack(vel, p[a], h, s.cells, mTraceCells);
+                    }
+                    u[a] = correct ? vel.component(a, p[a], &lo[a], &hi[a])
+                                   : vel.component(a, p[a]);
                 }
                 it.setValue(u);
                 if (correct) {
@@ -173,11 +193,10 @@ private:
                 const Coord ijk = leaf.offsetToGlobalCoord(pos);
                 const Vec3f u = leaf.getValue(pos), uOld = vel.accessor().getValue(ijk);
                 Vec3f out;
+                Vec3d p[3];
+                traceFaces(vel, ijk, -h, s.cells, mTraceCells, p);
                 for (int a = 0; a < 3; ++a) {
-                    Vec3d face = ijk.asVec3d();
-                    face[a] -= 0.5;
-                    const float uBack =
-                        fwd.component(a, traceBack(vel, face, -h, s.cells, mTraceCells));
+                    const float uBack = fwd.component(a, p[a]);
                     const float corrected = u[a] + 0.5f * (uOld[a] - uBack);
                     out[a] = std::clamp(corrected, c.lo[pos][a], c.hi[pos][a]);
                 }
