@@ -8,6 +8,7 @@
 #include "core/LeafBlock.h"
 #include "core/LeafMasks.h"
 #include "core/MacSampler.h"
+#include "core/Rk2Path.h"
 #include "core/Tiles.h"
 #include "core/Fields.h"
 #include "levelset/LevelSetAdvect.h"
@@ -125,6 +126,92 @@ TEST(LeafCachedSamplers, BlockVelocityEqualsItsThreeComponentSamplesBitwise)
         for (int a = 0; a < 3; ++a)
             ASSERT_EQ(v[a], double(sampleComponent(acc, a, p))) << "component " << a << " at " << p;
     }
+}
+
+TEST(LeafCachedSamplers, VelocitiesSampledTogetherEqualEachSampledAloneBitwise)
+{
+    // velocities<N> and followingVelocities<N> interleave N samples' sums where the block
+    // holds them all, and fall back to one sample after another where it does not (points
+    // across the halo's edge, beyond the block): every value equals the single sample's, in
+    // double as the traces use it and in float as the markers do.
+    openvdb::Vec3fGrid mac(openvdb::Vec3f(0.0f));
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> value(-2.0f, 2.0f);
+    auto w = mac.getAccessor();
+    for (int i = -8; i < 24; ++i)
+        for (int j = -8; j < 16; ++j)
+            for (int k = -8; k < 16; ++k)
+                w.setValue(Coord(i, j, k), openvdb::Vec3f(value(rng), value(rng), value(rng)));
+    VelocityBlock together(mac.tree(), 2), alone(mac.tree(), 2), following(mac.tree(), 2),
+        followingAlone(mac.tree(), 2);
+    together.load(Coord(0));
+    alone.load(Coord(0));
+    std::uniform_real_distribution<double> inside(-1.5, 8.5), around(-5.0, 21.0);
+    int inBlock = 0;
+    for (int n = 0; n < 4000; ++n) {
+        // Mostly sets the block holds whole; one in four has a point anywhere.
+        Vec3d p[3];
+        for (Vec3d& x : p) x = Vec3d(inside(rng), inside(rng), inside(rng));
+        if (n % 4 == 0) p[n % 3] = Vec3d(around(rng), around(rng), around(rng));
+        Vec3d v[3];
+        together.velocities(p, v);
+        bool held = true;
+        for (int i = 0; i < 3; ++i) {
+            held = held && together.holds(floorCoord(p[i])) &&
+                   together.holds(floorCoord(p[i]).offsetBy(1));
+            const Vec3d one = alone.velocity(p[i]);
+            for (int a = 0; a < 3; ++a) ASSERT_EQ(v[i][a], one[a]) << "point " << i << " at " << p[i];
+        }
+        inBlock += held;
+        // Four points in a row for the markers' float samples, the block following them.
+        Vec3d q[4];
+        for (int i = 0; i < 4; ++i) q[i] = p[i % 3] + Vec3d(0.25 * i);
+        openvdb::Vec3f f[4];
+        following.followingVelocities(q, f);
+        for (int i = 0; i < 4; ++i) {
+            const openvdb::Vec3f one = followingAlone.followingVelocity(q[i]);
+            for (int a = 0; a < 3; ++a) ASSERT_EQ(f[i][a], one[a]) << "marker " << i << " at " << q[i];
+        }
+    }
+    EXPECT_GT(inBlock, 1000); // the interleaved path was taken
+}
+
+TEST(Rk2Path, PointsMovedTogetherEndWhereEachMovedAloneEnds)
+{
+    // rk2Paths<N> steps N points in lockstep while all have time left, then each goes on
+    // alone; every point must end bitwise where rk2Path takes it. The field swirls at a speed
+    // that grows with the radius, so points far out take more sub-steps than those near the
+    // axis, and the clamp (a box) stops some.
+    const auto velocity = [](const Vec3d& x) {
+        const double r = std::sqrt(x[0] * x[0] + x[1] * x[1]);
+        return Vec3d(-x[1] * (1 + r), x[0] * (1 + r), 0.3);
+    };
+    const auto clamp = [](Vec3d x) {
+        for (int a = 0; a < 3; ++a) x[a] = std::clamp(x[a], -4.0, 4.0);
+        return x;
+    };
+    const auto together = [&](const Vec3d (&x)[4], Vec3d (&v)[4]) {
+        for (int i = 0; i < 4; ++i) v[i] = velocity(x[i]);
+    };
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-3.5, 3.5);
+    int different = 0;
+    for (int n = 0; n < 2000; ++n) {
+        Vec3d x[4], start[4];
+        for (int i = 0; i < 4; ++i) x[i] = start[i] = Vec3d(u(rng), u(rng), u(rng)) * (i + 1) / 4.0;
+        const double h = 0.05 + 0.1 * (n % 7);
+        rk2Paths<4>(x, h, 0.5, together, velocity, clamp);
+        for (int i = 0; i < 4; ++i) {
+            const Vec3d one = rk2Path(start[i], h, 0.5, velocity, clamp);
+            for (int a = 0; a < 3; ++a) ASSERT_EQ(x[i][a], one[a]) << "point " << i << " of set " << n;
+        }
+        // The sets whose points take different numbers of sub-steps are the case at stake.
+        const auto steps = [&](const Vec3d& s) {
+            return int(std::ceil(velocity(s).length() * h / 0.5));
+        };
+        different += steps(start[0]) != steps(start[3]);
+    }
+    EXPECT_GT(different, 200);
 }
 
 TEST(LeafCachedSamplers, PhiOfALinearFieldIsExactAcrossLeafEdges)
