@@ -55,6 +55,20 @@ std::vector<Vec3d> pointsByLeaf(const TreeT& tree, double spread, int perLeaf, u
     return out;
 }
 
+/// Velocities with components uniform in [-2, 2] at every voxel of [@a lo, @a hi].
+void fillRandomVelocities(openvdb::Vec3fGrid& mac, std::mt19937& rng, const Coord& lo,
+                          const Coord& hi)
+{
+    std::uniform_real_distribution<float> value(-2.0f, 2.0f);
+    auto w = mac.getAccessor();
+    for (int i = lo[0]; i <= hi[0]; ++i)
+        for (int j = lo[1]; j <= hi[1]; ++j)
+            for (int k = lo[2]; k <= hi[2]; ++k) {
+                const float x = value(rng), y = value(rng), z = value(rng);
+                w.setValue(Coord(i, j, k), openvdb::Vec3f(x, y, z));
+            }
+}
+
 } // namespace
 
 TEST(LeafCachedSamplers, PhiEqualsOpenVdbsBoxSamplerBitwiseInBlocksTilesAndBackground)
@@ -106,14 +120,7 @@ TEST(LeafCachedSamplers, BlockVelocityEqualsItsThreeComponentSamplesBitwise)
 {
     openvdb::Vec3fGrid mac(openvdb::Vec3f(0.0f));
     std::mt19937 rng(9);
-    std::uniform_real_distribution<float> value(-2.0f, 2.0f);
-    auto w = mac.getAccessor();
-    for (int i = -8; i < 16; ++i)
-        for (int j = -8; j < 16; ++j)
-            for (int k = -8; k < 16; ++k) {
-                const float x = value(rng), y = value(rng), z = value(rng);
-                w.setValue(Coord(i, j, k), openvdb::Vec3f(x, y, z));
-            }
+    fillRandomVelocities(mac, rng, Coord(-8), Coord(15));
     VelocityBlock block(mac.tree(), 2);
     block.load(Coord(0));
     auto acc = mac.getConstAccessor();
@@ -136,12 +143,7 @@ TEST(LeafCachedSamplers, VelocitiesSampledTogetherEqualEachSampledAloneBitwise)
     // double as the traces use it and in float as the markers do.
     openvdb::Vec3fGrid mac(openvdb::Vec3f(0.0f));
     std::mt19937 rng(17);
-    std::uniform_real_distribution<float> value(-2.0f, 2.0f);
-    auto w = mac.getAccessor();
-    for (int i = -8; i < 24; ++i)
-        for (int j = -8; j < 16; ++j)
-            for (int k = -8; k < 16; ++k)
-                w.setValue(Coord(i, j, k), openvdb::Vec3f(value(rng), value(rng), value(rng)));
+    fillRandomVelocities(mac, rng, Coord(-8), Coord(23, 15, 15));
     VelocityBlock together(mac.tree(), 2), alone(mac.tree(), 2), following(mac.tree(), 2),
         followingAlone(mac.tree(), 2);
     together.load(Coord(0));

@@ -150,34 +150,13 @@ public:
     template<int N>
     void velocities(const openvdb::Vec3d (&p)[N], openvdb::Vec3d (&v)[N])
     {
-        openvdb::Coord lo[N];
-        bool all = true;
-        for (int i = 0; i < N; ++i) {
-            lo[i] = floorCoord(p[i]);
-            all = all && mBlock.holdsBox(lo[i], lo[i].offsetBy(2));
-        }
-        if (!all) {
-            for (int i = 0; i < N; ++i) v[i] = velocity(p[i]);
-            return;
-        }
-        manyInBlock(p, lo, v);
+        samples<false>(p, v);
     }
     /// followingVelocity at each of @a N points in turn, as velocities() interleaves them.
     template<int N>
     void followingVelocities(const openvdb::Vec3d (&p)[N], openvdb::Vec3f (&v)[N])
     {
-        openvdb::Coord lo[N];
-        bool all = true;
-        for (int i = 0; i < N; ++i) {
-            lo[i] = floorCoord(p[i]);
-            all = all && (i == 0 ? mBlock.followBox(lo[i], lo[i].offsetBy(2))
-                                 : mBlock.holdsBox(lo[i], lo[i].offsetBy(2)));
-        }
-        if (!all) {
-            for (int i = 0; i < N; ++i) v[i] = followingVelocity(p[i]);
-            return;
-        }
-        manyInBlock(p, lo, v);
+        samples<true>(p, v);
     }
     openvdb::tree::ValueAccessor<const openvdb::Vec3fTree>& accessor() { return mBlock.accessor(); }
 
@@ -236,6 +215,26 @@ private:
             out[a] = inBlock ? componentInBlock(a, q, c) : sampleComponent(accessor(), a, p);
         }
         return out;
+    }
+
+    /// sample<Follow, Out>() at each of @a N points: interleaved (manyInBlock) when the block
+    /// holds every point's box [lo, lo + 2], else one after another. Following, the first
+    /// point's test is the one that may reset the block's misses, as its own sample's would.
+    template<bool Follow, int N, typename Out>
+    void samples(const openvdb::Vec3d (&p)[N], Out (&v)[N])
+    {
+        openvdb::Coord lo[N];
+        bool all = true;
+        for (int i = 0; i < N; ++i) {
+            lo[i] = floorCoord(p[i]);
+            const openvdb::Coord hi = lo[i].offsetBy(2);
+            all = all && (Follow && i == 0 ? mBlock.followBox(lo[i], hi) : mBlock.holdsBox(lo[i], hi));
+        }
+        if (!all) {
+            for (int i = 0; i < N; ++i) v[i] = sample<Follow, Out>(p[i]);
+            return;
+        }
+        manyInBlock(p, lo, v);
     }
 
     /// sample() at @a N points whose boxes [lo, lo + 2] the block holds, their sums
