@@ -11,11 +11,7 @@
 
 namespace spindrift {
 
-/// Move @a x through @a velocity(x) for @a h. A sub-step's length is judged from the velocity
-/// at its start: a path that would move farther than @a maxMove is split into that many equal
-/// sub-steps (a single midpoint step across many cells cuts across curved streamlines). Each
-/// point is passed through @a clamp (say, to the domain) before the velocity is read there.
-/// Arithmetic stays in the vector's own precision.
+/// rk2Path's cap on sub-steps.
 constexpr int kRk2MaxSubsteps = 256; // a CFL-256 step still ends: the last one takes the rest
 
 /// Sub-step @a k of rk2Path from @a x with @a left of the time to go, given the velocity

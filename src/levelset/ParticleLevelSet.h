@@ -19,6 +19,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -126,28 +127,25 @@ void advectParticles(ParticleSet& p, double dt, const openvdb::Vec3f& gravity,
         auto u = makeSampler();
         std::optional<openvdb::FloatGrid::ConstAccessor> phiAcc;
         if (phi) phiAcc.emplace(phi->getConstAccessor());
-        const auto isMarker = [&p](size_t i) {
-            return p.kind[i] == ParticleKind::Negative || p.kind[i] == ParticleKind::Positive;
+        // The next kTogether particles, if all are markers.
+        const auto markersFrom = [&](size_t i) {
+            if (i + kTogether > r.end()) return false;
+            for (size_t j = i; j != i + kTogether; ++j)
+                if (!isMarker(p.kind[j])) return false;
+            return true;
         };
         for (size_t i = r.begin(); i != r.end(); ++i) {
             openvdb::Vec3f& x = p.position[i];
-            if (i + kTogether <= r.end() && isMarker(i) && isMarker(i + kTogether - 1)) {
+            if (markersFrom(i)) {
+                // Several markers at once (each moved as alone): their samples overlap.
                 openvdb::Vec3f many[kTogether];
-                bool markers = true;
-                for (size_t j = 0; j < kTogether; ++j) {
-                    many[j] = p.position[i + j];
-                    markers = markers && isMarker(i + j);
-                }
-                if (markers) {
-                    // Several markers at once (each moved as alone): their samples overlap.
-                    rk2Paths<int(kTogether)>(
-                        many, h, maxMove,
-                        [&u](const auto& y, auto& v) { sampleMany(u, y, v); }, u,
-                        [](const openvdb::Vec3f& y) { return y; });
-                    for (size_t j = 0; j < kTogether; ++j) p.position[i + j] = many[j];
-                    i += kTogether - 1;
-                    continue;
-                }
+                std::copy_n(&p.position[i], kTogether, many);
+                rk2Paths<int(kTogether)>(
+                    many, h, maxMove, [&u](const auto& y, auto& v) { sampleMany(u, y, v); }, u,
+                    [](const openvdb::Vec3f& y) { return y; });
+                std::copy_n(many, kTogether, &p.position[i]);
+                i += kTogether - 1;
+                continue;
             }
             switch (p.kind[i]) {
             case ParticleKind::Negative:

@@ -49,15 +49,21 @@ Vec3d traceBack(VelocityBlock& vel, const Vec3d& p, double h, const Coord& cells
                    [&](const Vec3d& x) { return clampToDomain(x, cells); });
 }
 
+/// Index position of voxel @a ijk's face on its negative @a axis side, ijk - 0.5 e_axis (where
+/// the MAC grid stores component @a axis).
+Vec3d faceOf(const Coord& ijk, int axis)
+{
+    Vec3d p = ijk.asVec3d();
+    p[axis] -= 0.5;
+    return p;
+}
+
 /// traceBack of the three faces of cell @a ijk (ijk - 0.5 e_a), their samples interleaved
 /// (VelocityBlock::velocities): each face ends where traceBack would take it.
 void traceFaces(VelocityBlock& vel, const Coord& ijk, double h, const Coord& cells,
                 double maxCells, Vec3d (&p)[3])
 {
-    for (int a = 0; a < 3; ++a) {
-        p[a] = ijk.asVec3d();
-        p[a][a] -= 0.5;
-    }
+    for (int a = 0; a < 3; ++a) p[a] = faceOf(ijk, a);
     rk2Paths<3>(
         p, -h, maxCells, [&](const Vec3d(&x)[3], Vec3d(&v)[3]) { vel.velocities(x, v); },
         [&](const Vec3d& x) { return vel.velocity(x); },
@@ -157,11 +163,7 @@ private:
                 if (traced == 7) traceFaces(vel, ijk, h, s.cells, mTraceCells, p);
                 for (int a = 0; a < 3; ++a) {
                     if (!(traced & (1 << a))) continue;
-                    if (traced != 7) {
-                        p[a] = ijk.asVec3d();
-                        p[a][a] -= 0.5;
-                        p[a] = traceBack(vel, p[a], h, s.cells, mTraceCells);
-                    }
+                    if (traced != 7) p[a] = traceBack(vel, faceOf(ijk, a), h, s.cells, mTraceCells);
                     u[a] = correct ? vel.component(a, p[a], &lo[a], &hi[a])
                                    : vel.component(a, p[a]);
                 }
