@@ -3,12 +3,20 @@
 /// @brief `extrapolate`: carry liquid face velocities out into the band of air faces that the
 /// next advection reads, and hold solid faces at the solid's velocity.
 ///
-/// Breadth-first, one layer of faces per pass (each new face takes the mean of its already known
-/// face neighbours of the same component), until the band of `extrapolationCells(scene)` cells is
-/// filled. This is the
-/// layer-by-layer form of PhysBAM's extrapolation (reference method.md section 5.5); it never
-/// crosses solid faces, which stay at the solid velocity (zero for walls and static colliders, the
-/// collider's motion for moving ones).
+/// Breadth-first, one layer of faces per pass, until the band of `extrapolationCells(scene)` cells
+/// is filled. Each new face takes its already known face neighbours of the same component,
+/// weighted upwind along phi (by how much nearer the liquid each lies: grad u . grad phi = 0 to
+/// first order, as PhysBAM's extrapolation along the interface normal, reference method.md
+/// section 5.5); where none lies nearer (beyond the level set's band, where phi is flat), their
+/// plain mean. It never crosses solid faces, which stay at the solid velocity (zero for walls and
+/// static colliders, the collider's motion for moving ones).
+///
+/// Upwind, not the plain mean: above a still surface on a row of cell centres the surface cells
+/// are liquid in some columns and air in others, and the plain mean gave an air column's face
+/// the velocities of the liquid columns beside it. Its surface then moved with its neighbours'
+/// flow, not its own, and a grid-scale ripple grew from the solver's round-off by 3-10x a second
+/// (0.003 m/s after 4 s beside a collider). Upwind, a face above a flat surface takes its own
+/// column's velocity.
 #include "core/Boundary.h"
 #include "core/Fields.h"
 #include "stages/Stage.h"
@@ -42,7 +50,7 @@ public:
         // steps: up to 3 x layers sweeps reach every face of the band.
         std::vector<uint8_t> done;
         for (int layer = 0; layer < 3 * mLayers; ++layer)
-            if (!sweep(vel, *known, done)) break;
+            if (!sweep(vel, *known, s.surface->tree(), done)) break;
         zeroUnreached(vel, *known);
     }
 
@@ -97,7 +105,8 @@ private:
     /// are gathered per leaf and applied after the pass (no copy of either tree per layer).
     /// Leaves whose faces are all known (@a done, in LeafManager order: the layers add no
     /// voxels, so the order holds) are skipped from then on.
-    static bool sweep(Vec3fTree& vel, KnownTree& known, std::vector<uint8_t>& done)
+    static bool sweep(Vec3fTree& vel, KnownTree& known, const FloatTree& phiTree,
+                      std::vector<uint8_t>& done)
     {
         using Leaf = Vec3fTree::LeafNodeType;
         struct Update {
@@ -112,6 +121,13 @@ private:
             if (done[n]) return;
             tree::ValueAccessor<const Vec3fTree> in(vel);
             tree::ValueAccessor<const KnownTree> k(known);
+            tree::ValueAccessor<const FloatTree> phi(phiTree);
+            // phi at a face: the mean of its two cells'.
+            const auto facePhi = [&](const Coord& c, int a) {
+                Coord lo = c;
+                lo[a] -= 1;
+                return 0.5 * (double(phi.getValue(c)) + double(phi.getValue(lo)));
+            };
             const auto* kLeaf = k.probeConstLeaf(leaf.origin());
             bool complete = true;
             for (auto it = leaf.cbeginValueOn(); it; ++it) {
@@ -122,8 +138,9 @@ private:
                 int newBits = bits;
                 for (int a = 0; a < 3; ++a) {
                     if (bits & (1 << a)) continue;
-                    double sum = 0;
+                    double sum = 0, upwindSum = 0, upwindWeight = 0;
                     int count = 0;
+                    const double self = facePhi(ijk, a);
                     for (int d = 0; d < 3; ++d)
                         for (int side = -1; side <= 1; side += 2) {
                             Coord nb = ijk;
@@ -131,12 +148,18 @@ private:
                             const int nbBits = k.getValue(nb);
                             // Solid faces do not spread into the air: only liquid-made values.
                             if ((nbBits & (1 << a)) && !(nbBits & (1 << (kSolidShift + a)))) {
-                                sum += in.getValue(nb)[a];
+                                const double v = in.getValue(nb)[a];
+                                sum += v;
                                 ++count;
+                                const double w = self - facePhi(nb, a);
+                                if (w > 0) {
+                                    upwindSum += w * v;
+                                    upwindWeight += w;
+                                }
                             }
                         }
                     if (count > 0) {
-                        u[a] = float(sum / count);
+                        u[a] = float(upwindWeight > 0 ? upwindSum / upwindWeight : sum / count);
                         newBits |= 1 << a;
                     }
                 }
