@@ -7,6 +7,7 @@
 
 #include "core/Measures.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -33,6 +34,16 @@ inline std::vector<std::vector<double>> readCsv(const std::string& name)
         rows.push_back(row);
     }
     return rows;
+}
+
+/// Largest |u| component over every active face, liquid and air band alike (the cached `vel`
+/// that renderers read is made of both).
+inline double maxFaceSpeed(const SimState& s)
+{
+    double m = 0;
+    for (auto it = s.velocity->cbeginValueOn(); it; ++it)
+        for (int a = 0; a < 3; ++a) m = std::max(m, double(std::abs((*it)[a])));
+    return m;
 }
 
 /// Linear interpolation in a table of (x, y) rows.

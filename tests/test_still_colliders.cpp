@@ -5,6 +5,8 @@
 /// the solver's own: before the extension into colliders continued the liquid's plane and the
 /// extrapolation went upwind along phi, the sphere's tank reached 0.04-0.2 m/s and a tank pierced
 /// by a box and a sphere grew by 3-10x a second; now both stay at round-off or a few um/s.
+#include "PhysicsUtil.h"
+
 #include <spindrift/Simulation.h>
 
 #include <gtest/gtest.h>
@@ -15,21 +17,13 @@
 #include <string>
 
 using namespace spindrift;
+using spindrift::test::maxFaceSpeed;
 
 namespace {
 
 constexpr double kStill = 1e-4;   // m/s over 10 s
 constexpr double kDx = 0.02;      // the tank's cells
 constexpr int kFrames = 240;      // 10 s at 24 fps
-
-/// Largest |u| component over every active face, liquid and air band alike (the cached `vel`).
-double maxFaceSpeed(const SimState& s)
-{
-    double m = 0;
-    for (auto it = s.velocity->cbeginValueOn(); it; ++it)
-        for (int a = 0; a < 3; ++a) m = std::max(m, double(std::abs((*it)[a])));
-    return m;
-}
 
 struct Case {
     const char* collider; // box or sphere

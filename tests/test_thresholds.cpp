@@ -4,6 +4,8 @@
 /// (liquid or air, solid or fluid); the result must not depend on which way it falls.
 #include "TestUtil.h"
 
+#include "PhysicsUtil.h"
+
 #include <spindrift/Simulation.h>
 
 #include <gtest/gtest.h>
@@ -12,18 +14,9 @@
 #include <cstdio>
 
 using namespace spindrift;
+using spindrift::test::maxFaceSpeed;
 
 namespace {
-
-/// Largest |u| component over every active face, liquid and air band alike (the cached `vel`
-/// that renderers read is made of both).
-double maxFaceSpeed(const SimState& s)
-{
-    double m = 0;
-    for (auto it = s.velocity->cbeginValueOn(); it; ++it)
-        for (int a = 0; a < 3; ++a) m = std::max(m, double(std::abs((*it)[a])));
-    return m;
-}
 
 /// Run @a scene for @a frames and return the largest face speed seen after any substep.
 double largestSpeedOver(const Scene& scene, int frames)
