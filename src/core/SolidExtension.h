@@ -6,8 +6,8 @@
 /// them, so the interpolation that advection, reinitialisation, the volume measure and meshing
 /// do across the face sees liquid against the wall, not air.
 ///
-/// The continuation is linear (the value one cell beyond the collider surface plus the
-/// liquid's gradient there times the step back), not constant along the collider's normal:
+/// The continuation is linear (the value two cells beyond the collider surface plus the
+/// liquid's slope there times the step back), not constant along the collider's normal:
 /// copying the value along a slanted normal reads phi at another height, so a flat surface
 /// meeting a sphere bent down inside it, reinitialisation pulled the liquid beside the sphere
 /// down with it, and still water pierced by a sphere lost volume there every step and flowed
@@ -22,9 +22,9 @@
 
 namespace spindrift {
 
-/// phi at solid cell @a c: sampled one cell beyond the collider surface along the collider's
+/// phi at solid cell @a c: sampled two cells beyond the collider surface along the collider's
 /// normal (the gradient of its signed distance @a solid), continued back to @a c with the
-/// gradient of phi there. A cell with no usable normal (the middle of a one-cell wall) keeps
+/// slope of phi there. A cell with no usable normal (the middle of a one-cell wall) keeps
 /// its own value.
 template<typename AccT, typename SolidAccT>
 float valueOutsideSolid(AccT& phi, SolidAccT& solid, const openvdb::Coord& c, double dx)
@@ -47,6 +47,9 @@ float valueOutsideSolid(AccT& phi, SolidAccT& solid, const openvdb::Coord& c, do
     const openvdb::Vec3d q = c.asVec3d() + n * depth;
     const double value = BoxSampler::sample(phi, q);
     const double slope = BoxSampler::sample(phi, q + n) - value;  // d phi / d n, per cell
+    // phi falling away from the solid as fast as a distance does (slope -dx per cell) means the
+    // collider's own face is the nearest surface (liquid drawn against a wall): its slope is
+    // not continued, or the wall would become a free surface. Blended over the last quarter.
     const double crossing =
         slope >= 0 ? 1.0 : std::clamp((1.0 + slope / dx) / 0.25, 0.0, 1.0);
     return float(value - depth * slope * crossing);
