@@ -6,6 +6,7 @@
 
 #include "core/Fields.h"
 #include "core/SolidExtension.h"
+#include "levelset/LevelSetAdvect.h"
 
 #include <spindrift/Assets.h>
 #include <spindrift/Shapes.h>
@@ -357,16 +358,21 @@ void placeColliders(const Scene& scene, SimState& s, double t)
 
 void extendSurfaceIntoColliders(SimState& s)
 {
+    // Cells centred on a collider's face count as inside it: a liquid shape that ends on the
+    // face (a box up to a wall through a column of cell centres) gives them phi = 0, a column
+    // of air between the liquid and the wall that the water then fell into at 0.25 m/s.
     if (!s.collider) return;
-    const FloatTree phi0(s.surface->tree());
-    const double dx = s.voxelSize();
-    tree::LeafManager<FloatTree> leaves(s.surface->tree());
-    leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
-        tree::ValueAccessor<const FloatTree> in(phi0), solid(s.collider->tree());
-        for (auto it = leaf.beginValueOn(); it; ++it)
-            if (solid.getValue(it.getCoord()) < 0)
-                it.setValue(valueOutsideSolid(in, solid, it.getCoord(), dx));
-    });
+    extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize(), 1e-3);
+    // The shapes' own distance also measures to faces that end on a collider (a pool up to a
+    // wall is -0.5 dx beside it where the still surface says -1), and the first steps'
+    // reinitialisation straightened it out: a change of measure of 5e-5 that volume control
+    // answered with 2-5e-4 m/s beside thin walls. Settled here (6 rounds of 3 iterations, 5.4
+    // cells of pseudo-time), the first step's change is 1e-7 m/s.
+    const CoordBBox domain = s.cellBox();
+    for (int round = 0; round < 6; ++round) {
+        reinitializeLevelSet(*s.surface, &domain);
+        extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize());
+    }
 }
 
 void ColliderSet::place(SimState& s, double t)

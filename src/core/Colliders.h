@@ -47,7 +47,7 @@ void checkColliderInput(const Scene& scene);
 /// Place the scene's colliders at time @a t into @a s (a ColliderSet used once).
 void placeColliders(const Scene& scene, SimState& s, double t);
 
-/// Give the surface's band voxels inside the colliders the liquid value just outside them
+/// Continue the liquid's field into the surface's band voxels inside the colliders
 /// (core/SolidExtension.h), as every advection step does: the initial shapes' own distance
 /// says air in a wall that liquid touches, and the first step's change of it reads as a change
 /// of volume that volume control would chase (a still pool by a collider wall kicked to 9 mm/s).

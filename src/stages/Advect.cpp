@@ -233,11 +233,9 @@ private:
                     solid = s.collider ? std::optional<tree::ValueAccessor<const FloatTree>>(
                                              s.collider->tree())
                                        : std::nullopt](const Coord& c) mutable -> float {
-                if (solid && solid->getValue(c) < 0) {
-                    // Inside a collider phi copies the value just outside it, along the
-                    // collider's normal, so the collider's face is no liquid surface either.
-                    return valueOutsideSolid(in, *solid, c, dx);
-                }
+                // Inside a collider phi keeps its value until extendIntoSolid continues the
+                // advected liquid into it (below).
+                if (solid && solid->getValue(c) < 0) return in.getValue(c);
                 Coord inside = c;
                 double outside = -std::numeric_limits<double>::max();
                 for (int a = 0; a < 3; ++a) {
@@ -259,7 +257,9 @@ private:
                 if (anyOpen) v = std::max(v, float(outside - 0.5 * dx));
                 return v;
             };
-        }, mReinitialize, &domain);
+        }, false);
+        if (s.collider) extendIntoSolid(s.surface->tree(), s.collider->tree(), dx);
+        if (mReinitialize) reinitializeLevelSet(*s.surface, &domain);
     }
 
     bool mMacCormack;
