@@ -1,13 +1,20 @@
 // SPDX-License-Identifier: Apache-2.0
-/// Still water beside colliders stays still: a box and a sphere piercing the surface of a still
-/// tank, with its level on a row of cell centres, on a row of faces or at an odd fraction, volume
-/// control on (the default) and off, for 10 s. Nothing moves in these scenes, so any velocity is
-/// the solver's own: before the extension into colliders continued the liquid's plane and the
-/// extrapolation went upwind along phi, the sphere's tank reached 0.04-0.2 m/s and a tank pierced
-/// by a box and a sphere grew by 3-10x a second; now both stay at round-off or a few um/s.
+/// Still water beside colliders stays still: a box, a sphere, a mesh with faces at 50 degrees
+/// and a tilted box read from a .vdb asset piercing the surface of a still tank, with its level
+/// on a row of cell centres, on a row of faces or at an odd fraction, volume control on (the
+/// default) and off; and two pools at one level across collider walls one to three cells thick
+/// and at odd fractions, with 3 and 6 cells of extrapolation; 10 s each. Nothing moves in these
+/// scenes, so any velocity is the solver's own. Before the liquid's field was continued into
+/// colliders from its neighbours (core/SolidExtension.cpp), the slanted faces and the box at
+/// faces grew 1.6-3x a second to 1e-3..1e-2 m/s, and pools beside a wall ending on a row of cell
+/// centres fell into a column of air at 0.25 m/s; now they stay at round-off or a few um/s.
 #include "PhysicsUtil.h"
+#include "TestUtil.h"
 
 #include <spindrift/Simulation.h>
+
+#include <openvdb/io/File.h>
+#include <openvdb/tools/MeshToVolume.h>
 
 #include <gtest/gtest.h>
 
@@ -18,6 +25,7 @@
 
 using namespace spindrift;
 using spindrift::test::maxFaceSpeed;
+using spindrift::test::TempDir;
 
 namespace {
 
@@ -26,7 +34,7 @@ constexpr double kDx = 0.02;      // the tank's cells
 constexpr int kFrames = 240;      // 10 s at 24 fps
 
 struct Case {
-    const char* collider; // box or sphere
+    const char* collider; // box, sphere, mesh (faces at 50 degrees) or vdb (a tilted box)
     double level;         // the water's height (m)
     bool volumeControl;
 };
@@ -42,14 +50,69 @@ std::string caseName(const Case& c)
     return text;
 }
 
-/// A 0.36 x 0.4 x 0.16 m tank, walls and an open top, water to @a level, one collider piercing
-/// the surface; its faces lie at odd fractions of a cell.
-std::string tankScene(const Case& c)
+/// A prism whose rhombic section has faces at 50 degrees to the surface (centre (0.187,
+/// 0.2133), half-diagonals 0.095 and 0.113 m, z 0.041-0.119), as an OBJ mesh.
+std::string rhombusObj()
 {
-    const std::string collider =
-        std::string(c.collider) == "box"
-            ? R"({ "type": "box", "min": [0.133, 0, 0.041], "max": [0.207, 0.33, 0.119] })"
-            : R"({ "type": "sphere", "center": [0.19, 0.213, 0.08], "radius": 0.047 })";
+    const double cx = 0.187, cy = 0.2133, ax = 0.095, ay = 0.095 * std::tan(50 * M_PI / 180);
+    const double xy[4][2] = {{cx - ax, cy}, {cx, cy - ay}, {cx + ax, cy}, {cx, cy + ay}};
+    std::string obj;
+    char line[96];
+    for (double z : {0.041, 0.119})
+        for (const auto& p : xy) {
+            std::snprintf(line, sizeof line, "v %.6f %.6f %.6f\n", p[0], p[1], z);
+            obj += line;
+        }
+    obj += "f 4 3 2 1\nf 5 6 7 8\n";
+    for (int i = 0; i < 4; ++i) {
+        const int j = (i + 1) % 4;
+        std::snprintf(line, sizeof line, "f %d %d %d %d\n", i + 1, j + 1, j + 5, i + 5);
+        obj += line;
+    }
+    return obj;
+}
+
+/// A box 0.08 x 0.24 x 0.07 m centred at (0.19, 0.2, 0.08), turned 30 degrees about z and then
+/// 20 about x, as a level set at 7 mm (an asset's own resolution, not the tank's) in grid
+/// "tilted" of a .vdb file.
+void writeTiltedBox(const std::string& path)
+{
+    const double a = 30 * M_PI / 180, b = 20 * M_PI / 180;
+    const auto turn = [&](double x, double y, double z) {
+        const double x1 = x * std::cos(a) - y * std::sin(a), y1 = x * std::sin(a) + y * std::cos(a);
+        return openvdb::Vec3s(float(x1 + 0.19), float(y1 * std::cos(b) - z * std::sin(b) + 0.2),
+                              float(y1 * std::sin(b) + z * std::cos(b) + 0.08));
+    };
+    std::vector<openvdb::Vec3s> points;
+    for (int sx : {-1, 1})
+        for (int sy : {-1, 1})
+            for (int sz : {-1, 1}) points.push_back(turn(sx * 0.04, sy * 0.12, sz * 0.035));
+    const std::vector<openvdb::Vec4I> quads{{0, 1, 3, 2}, {4, 6, 7, 5}, {0, 4, 5, 1},
+                                            {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 5, 7, 3}};
+    auto xform = openvdb::math::Transform::createLinearTransform(0.007);
+    auto grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, points, {}, quads, 3.0f);
+    grid->setName("tilted");
+    openvdb::io::File(path).write({grid});
+}
+
+/// A 0.36 x 0.4 x 0.16 m tank, walls and an open top, water to @a level, one collider piercing
+/// the surface; its faces lie at odd fractions of a cell. Mesh and .vdb assets go to @a dir.
+std::string tankScene(const Case& c, const TempDir& dir)
+{
+    const std::string kind = c.collider;
+    std::string collider;
+    if (kind == "box") {
+        collider = R"({ "type": "box", "min": [0.133, 0, 0.041], "max": [0.207, 0.33, 0.119] })";
+    } else if (kind == "sphere") {
+        collider = R"({ "type": "sphere", "center": [0.19, 0.213, 0.08], "radius": 0.047 })";
+    } else if (kind == "mesh") {
+        collider = R"({ "type": "mesh", "file": ")" + dir.write("rhombus.obj", rhombusObj()) +
+                   R"(" })";
+    } else {
+        const std::string path = (dir.path / "tilted.vdb").string();
+        writeTiltedBox(path);
+        collider = R"({ "type": "vdb", "file": ")" + path + R"(", "grid": "tilted" })";
+    }
     char text[2048];
     std::snprintf(text, sizeof text, R"({ "name": "still",
         "domain": { "min": [0,0,0], "max": [0.36,0.4,0.16], "voxel_size": %g,
@@ -63,17 +126,11 @@ std::string tankScene(const Case& c)
     return text;
 }
 
-class StillWaterBesideACollider : public ::testing::TestWithParam<Case> {};
-
-} // namespace
-
-TEST_P(StillWaterBesideACollider, StaysBelowATenthOfAMillimetreASecondForTenSeconds)
+/// The worst face speed over @a frames, and when.
+std::pair<double, double> worstSpeed(Simulation& sim, int frames)
 {
-    const Case c = GetParam();
-    Simulation sim(parseScene(tankScene(c), "/"));
-    ASSERT_TRUE(sim.state().collider);
     double worst = 0, at = 0;
-    for (int f = 0; f < kFrames; ++f)
+    for (int f = 0; f < frames; ++f)
         sim.advanceFrame({}, [&](int) {
             const double u = maxFaceSpeed(sim.state());
             if (u > worst) {
@@ -81,6 +138,20 @@ TEST_P(StillWaterBesideACollider, StaysBelowATenthOfAMillimetreASecondForTenSeco
                 at = sim.state().time;
             }
         });
+    return {worst, at};
+}
+
+class StillWaterBesideACollider : public ::testing::TestWithParam<Case> {};
+
+} // namespace
+
+TEST_P(StillWaterBesideACollider, StaysBelowATenthOfAMillimetreASecondForTenSeconds)
+{
+    const Case c = GetParam();
+    const TempDir dir("still");
+    Simulation sim(parseScene(tankScene(c, dir), "/"));
+    ASSERT_TRUE(sim.state().collider);
+    const auto [worst, at] = worstSpeed(sim, kFrames);
     std::printf("%s: max |u| %.2e m/s (at %.2f s)\n", caseName(c).c_str(), worst, at);
     EXPECT_LT(worst, kStill) << caseName(c) << " at " << at << " s";
 }
@@ -89,9 +160,13 @@ TEST_P(StillWaterBesideACollider, StaysBelowATenthOfAMillimetreASecondForTenSeco
 // odd fraction (0.185 of a cell above the faces).
 INSTANTIATE_TEST_SUITE_P(
     PiercedAtAwkwardLevels, StillWaterBesideACollider,
-    ::testing::Values(Case{"box", 0.21, true}, Case{"box", 0.21, false},
-                      Case{"sphere", 0.21, true}, Case{"sphere", 0.20, true},
-                      Case{"sphere", 0.2037, true}, Case{"sphere", 0.21, false}),
+    ::testing::Values(Case{"box", 0.21, true}, Case{"box", 0.21, false}, Case{"box", 0.20, true},
+                      Case{"box", 0.2037, false}, Case{"sphere", 0.21, true},
+                      Case{"sphere", 0.20, true}, Case{"sphere", 0.2037, true},
+                      Case{"sphere", 0.21, false}, Case{"mesh", 0.21, true},
+                      Case{"mesh", 0.20, true}, Case{"mesh", 0.2037, false},
+                      Case{"vdb", 0.21, true}, Case{"vdb", 0.20, true}, Case{"vdb", 0.2037, true},
+                      Case{"vdb", 0.20, false}),
     [](const ::testing::TestParamInfo<Case>& info) { return caseName(info.param); });
 
 TEST(StillWater, ATankPiercedByABoxAndASphereStaysStillForTenSeconds)
@@ -108,9 +183,57 @@ TEST(StillWater, ATankPiercedByABoxAndASphereStaysStillForTenSeconds)
         "spray": { "coupling": "off" } })",
                                    "/");
     Simulation sim(scene);
-    double worst = 0;
-    for (int f = 0; f < kFrames; ++f)
-        sim.advanceFrame({}, [&](int) { worst = std::max(worst, maxFaceSpeed(sim.state())); });
+    const double worst = worstSpeed(sim, kFrames).first;
     std::printf("box and sphere through a still surface: max |u| %.2e m/s over 10 s\n", worst);
     EXPECT_LT(worst, kStill);
 }
+
+namespace {
+
+struct Wall {
+    double min, max;  // the wall's x extent (m), through the whole tank
+    int extrapolation; // solver.extrapolation_cells
+};
+
+std::string wallName(const Wall& w)
+{
+    char text[96];
+    std::snprintf(text, sizeof text, "wall%04d_%04d_extrapolation%d", int(std::lround(w.min * 1e4)),
+                  int(std::lround(w.max * 1e4)), w.extrapolation);
+    return text;
+}
+
+class TwoStillPoolsAcrossAWall : public ::testing::TestWithParam<Wall> {};
+
+} // namespace
+
+TEST_P(TwoStillPoolsAcrossAWall, StayBelowATenthOfAMillimetreASecondForTenSeconds)
+{
+    // Two pools to 0.25 m (a row of cell centres) in a 0.6 x 0.5 x 0.2 m tank at 2 cm, each
+    // filling its side up to the wall; defaults otherwise (volume control on).
+    const Wall w = GetParam();
+    char text[2048];
+    std::snprintf(text, sizeof text, R"({ "name": "pools",
+        "domain": { "min": [0,0,0], "max": [0.6,0.5,0.2], "voxel_size": 0.02,
+                    "boundary": { "y+": "open" } },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [%.17g,0.25,0.2] },
+                                 { "type": "box", "min": [%.17g,0,0], "max": [0.6,0.25,0.2] } ] },
+        "colliders": [ { "type": "box", "min": [%.17g,-1,-1], "max": [%.17g,1,1] } ],
+        "solver": { "extrapolation_cells": %d },
+        "spray": { "coupling": "off" } })",
+                  kFrames, w.min, w.max, w.min, w.max, w.extrapolation);
+    Simulation sim(parseScene(text, "/"));
+    const auto [worst, at] = worstSpeed(sim, kFrames);
+    std::printf("%s: max |u| %.2e m/s (at %.2f s)\n", wallName(w).c_str(), worst, at);
+    EXPECT_LT(worst, kStill) << wallName(w) << " at " << at << " s";
+}
+
+// Walls one cell thick (0.285-0.305 m: faces at cell centres' quarter points), 0.87 cells, two
+// cells on cell faces, 1.87 cells, and three cells with both faces on rows of cell centres (the
+// pools' own boxes end on those centres).
+INSTANTIATE_TEST_SUITE_P(
+    OneToThreeCellsThick, TwoStillPoolsAcrossAWall,
+    ::testing::Values(Wall{0.285, 0.305, 3}, Wall{0.2863, 0.3037, 6}, Wall{0.28, 0.32, 6},
+                      Wall{0.2763, 0.3137, 3}, Wall{0.27, 0.33, 3}, Wall{0.27, 0.33, 6}),
+    [](const ::testing::TestParamInfo<Wall>& info) { return wallName(info.param); });
