@@ -7,7 +7,7 @@
 /// scenes, so any velocity is the solver's own. Before the liquid's field was continued into
 /// colliders from its neighbours (core/SolidExtension.cpp), the slanted faces and the box at
 /// faces grew 1.6-3x a second to 1e-3..1e-2 m/s, and pools beside a wall ending on a row of cell
-/// centres fell into a column of air at 0.25 m/s; now they stay at round-off or a few um/s.
+/// centres fell into a column of air at 0.8-1.6 m/s; now they stay at round-off or a few um/s.
 #include "PhysicsUtil.h"
 #include "TestUtil.h"
 

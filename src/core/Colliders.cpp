@@ -360,7 +360,7 @@ void extendSurfaceIntoColliders(SimState& s)
 {
     // Cells centred on a collider's face count as inside it: a liquid shape that ends on the
     // face (a box up to a wall through a column of cell centres) gives them phi = 0, a column
-    // of air between the liquid and the wall that the water then fell into at 0.25 m/s.
+    // of air between the liquid and the wall that the water then fell into at 0.8-1.6 m/s.
     if (!s.collider) return;
     extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize(), 1e-3);
     // The shapes' own distance also measures to faces that end on a collider (a pool up to a
