@@ -22,6 +22,7 @@
 /// wherever the face is steep.
 #include "core/SolidExtension.h"
 
+#include <openvdb/math/Operators.h>
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/parallel_sort.h>
@@ -106,13 +107,7 @@ void extendIntoSolid(FloatTree& phiTree, const FloatTree& solidTree, double dx, 
 
     for (const SolidVoxel& v : voxels) {
         const Coord& c = v.ijk;
-        Vec3d n;
-        for (int a = 0; a < 3; ++a) {
-            Coord lo = c, hi = c;
-            lo[a] -= 1;
-            hi[a] += 1;
-            n[a] = solid.getValue(hi) - solid.getValue(lo);
-        }
+        Vec3d n = math::ISGradient<math::CD_2ND>::result(solid, c);
         const double len = n.length();
         if (len < 1e-12) continue; // the middle of a one-cell wall: no side to continue
         n /= len;
