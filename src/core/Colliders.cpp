@@ -6,7 +6,7 @@
 
 #include "core/Fields.h"
 #include "core/SolidExtension.h"
-#include "levelset/LevelSetAdvect.h"
+#include "levelset/Normalize.h"
 
 #include <spindrift/Assets.h>
 #include <spindrift/Shapes.h>
@@ -368,9 +368,24 @@ void extendSurfaceIntoColliders(SimState& s)
     // reinitialisation straightened it out: a change of measure of 5e-5 that volume control
     // answered with 2-5e-4 m/s beside thin walls. Settled here (6 rounds of 3 iterations, 5.4
     // cells of pseudo-time), the first step's change is 1e-7 m/s.
-    const CoordBBox domain = s.cellBox();
+    // Only the leaves within a leaf of a collider's voxels in the band (the pseudo-time reaches
+    // 5.4 cells): the whole band of an ocean cost 0.4 s more at the start.
+    BoolTree near(false);
+    {
+        tree::ValueAccessor<const FloatTree> solid(s.collider->tree());
+        const int size = int(FloatTree::LeafNodeType::DIM);
+        for (auto leaf = s.surface->tree().cbeginLeaf(); leaf; ++leaf) {
+            bool touches = false;
+            for (auto it = leaf->cbeginValueOn(); it && !touches; ++it)
+                touches = solid.getValue(it.getCoord()) < 0;
+            if (touches)
+                near.fill(CoordBBox(leaf->origin() - Coord(size),
+                                    leaf->origin() + Coord(2 * size - 1)),
+                          true, true);
+        }
+    }
     for (int round = 0; round < 6; ++round) {
-        reinitializeLevelSet(*s.surface, &domain);
+        normalizeLevelSet(*s.surface, int(LEVEL_SET_HALF_WIDTH), &near);
         extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize());
     }
 }

@@ -8,6 +8,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <optional>
 #include <vector>
 
 namespace spindrift {
@@ -43,7 +44,7 @@ private:
 
 } // namespace
 
-void normalizeLevelSet(FloatGrid& phi, int iterations)
+void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region)
 {
     using LeafT = FloatTree::LeafNodeType;
     constexpr int kReach = 3; // WENO5's one-sided stencils
@@ -57,7 +58,10 @@ void normalizeLevelSet(FloatGrid& phi, int iterations)
         using Range = tree::LeafManager<FloatTree>::LeafRange;
         tbb::parallel_for(leaves.leafRange(), [&](const Range& r) {
             Block block(phi.tree(), kReach);
+            std::optional<tree::ValueAccessor<const BoolTree>> inRegion;
+            if (region) inRegion.emplace(*region);
             for (auto leaf = r.begin(); leaf; ++leaf) {
+                if (inRegion && !inRegion->isValueOn(leaf->origin())) continue;
                 block.load(leaf->origin());
                 float* out = &next[leaf.pos() * LeafT::SIZE];
                 for (auto it = leaf->cbeginValueOn(); it; ++it) {
@@ -73,6 +77,7 @@ void normalizeLevelSet(FloatGrid& phi, int iterations)
             }
         });
         leaves.foreach([&](LeafT& leaf, size_t i) {
+            if (region && !region->isValueOn(leaf.origin())) return;
             const float* in = &next[i * LeafT::SIZE];
             float* data = leaf.buffer().data();
             for (auto it = leaf.cbeginValueOn(); it; ++it) data[it.pos()] = in[it.pos()];

@@ -13,8 +13,9 @@ namespace spindrift {
 
 /// Reinitialise the active values of level set @a phi in place by @a iterations steps of
 /// LevelSetTracker's normalisation PDE (dt = 0.3 dx each); inactive values are read, never
-/// changed.
+/// changed. Given @a region, only the leaves whose origin it holds active are changed.
 void normalizeLevelSet(openvdb::FloatGrid& phi,
-                       int iterations = int(openvdb::LEVEL_SET_HALF_WIDTH));
+                       int iterations = int(openvdb::LEVEL_SET_HALF_WIDTH),
+                       const openvdb::BoolTree* region = nullptr);
 
 } // namespace spindrift
