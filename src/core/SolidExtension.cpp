@@ -6,12 +6,13 @@
 /// them, so the interpolation that advection, reinitialisation, the volume measure and meshing
 /// do across the face sees liquid against the wall, not air.
 ///
-/// The continuation is linear extrapolation along the collider's outward normal n (Aslam, JCP
-/// 193, 2004): first the liquid's slope along n, d = n . grad phi, is carried into the solid
-/// unchanged (n . grad d = 0), then phi is continued with that slope (n . grad phi = d). Both
-/// are solved with first-order upwind differences, each solid voxel from its neighbours towards
-/// the outside, one pass from the collider's face inwards. A plane surface continues as the same
-/// plane at any angle of the face, and every value comes from the neighbours at one cell.
+/// The continuation is linear extrapolation along the collider's outward normal n (after Aslam,
+/// JCP 193, 2004): the liquid's gradient g is carried into the solid unchanged (n . grad g = 0,
+/// the whole vector rather than its part along n, which turns with n at edges and corners),
+/// and phi is continued with it (n . grad phi = n . g). Both are solved with first-order upwind
+/// differences, each solid voxel from its neighbours towards the outside, in one pass from the
+/// collider's face inwards. A plane surface continues as the same plane at any angle of the
+/// face, and every value comes from the neighbours at one cell.
 ///
 /// Copying the value found along a slanted normal (the first form) read phi at another height:
 /// a flat surface bent down inside a sphere, and reinitialisation pulled the still water beside
@@ -40,7 +41,7 @@ using namespace openvdb;
 namespace {
 
 struct SolidVoxel {
-    float depth; ///< the collider's signed distance (negative: deeper first after the sort)
+    float depth; ///< the collider's signed distance there (negative inside)
     Coord ijk;
 };
 
