@@ -367,9 +367,8 @@ void extendSurfaceIntoColliders(SimState& s)
     // wall is -0.5 dx beside it where the still surface says -1), and the first steps'
     // reinitialisation straightened it out: a change of measure of 5e-5 that volume control
     // answered with 2-5e-4 m/s beside thin walls. Settled here (6 rounds of 3 iterations, 5.4
-    // cells of pseudo-time), the first step's change is 1e-7 m/s.
-    // Only the leaves within a leaf of a collider's voxels in the band (the pseudo-time reaches
-    // 5.4 cells): the whole band of an ocean cost 0.4 s more at the start.
+    // cells of pseudo-time), the first step's change is 1e-7 m/s. Only the leaves within a leaf
+    // of a collider's band voxels take part: over the whole band an ocean started 0.4 s later.
     BoolTree near(false);
     {
         tree::ValueAccessor<const FloatTree> solid(s.collider->tree());

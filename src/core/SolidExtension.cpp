@@ -115,13 +115,22 @@ void extendIntoSolid(FloatTree& phiTree, const FloatTree& solidTree, double dx, 
         // Each upwind neighbour inside the band predicts phi here from its value and gradient
         // (a voxel beyond the band holds a clamped value and no gradient): their mean, weighted
         // by how far n points along each axis, is the upwind n . grad phi = n . g.
+        struct Upwind {
+            double weight;
+            int axis, step;
+            float value;
+        };
+        Upwind upwind[3];
+        int count = 0;
         double weight = 0;
         Vec3d gradientSum(0.0), gradientWeight(0.0);
         for (int a = 0; a < 3; ++a) {
             const double w = std::abs(n[a]);
             Coord nb = c;
-            nb[a] += n[a] > 0 ? 1 : -1;
+            const int step = n[a] > 0 ? 1 : -1;
+            nb[a] += step;
             if (w < 1e-6 || !isSample(nb)) continue;
+            upwind[count++] = {w, a, step, phi.getValue(nb)};
             weight += w;
             const Vec3f g = isSolid(nb) ? gradients.getValue(nb) : outsideGradient(nb);
             for (int b = 0; b < 3; ++b)
@@ -148,13 +157,9 @@ void extendIntoSolid(FloatTree& phiTree, const FloatTree& solidTree, double dx, 
         const double slope = gradient.dot(n); // d phi / d n, per cell
         const double linearShare = std::clamp((1.0 - std::abs(slope) / dx) / 0.25, 0.0, 1.0);
         double value = 0;
-        for (int a = 0; a < 3; ++a) {
-            const double w = std::abs(n[a]);
-            Coord nb = c;
-            const int step = n[a] > 0 ? 1 : -1;
-            nb[a] += step;
-            if (w < 1e-6 || !isSample(nb)) continue;
-            value += w * (phi.getValue(nb) - linearShare * step * gradient[a]);
+        for (int i = 0; i < count; ++i) {
+            const Upwind& u = upwind[i];
+            value += u.weight * (u.value - linearShare * u.step * gradient[u.axis]);
         }
         value /= weight;
         const float background = phiTree.background();
