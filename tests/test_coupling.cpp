@@ -343,8 +343,8 @@ std::pair<double, double> volumeChange(const Scene& scene, bool withSpray)
 /// The sheet breaks up on the block: the level set alone loses all of it within 1 s. With
 /// two-way coupling the removed markers carry it as spray. The sum swings while the sheet
 /// breaks up on the block (the sheet is 1.5 cells thick, and its first measure is 6 % below
-/// its box): measured 16.3 % at most on the way and 12.0 % off the first measure at 1 s (-8.8 %
-/// at 1.5 s). Bounded at 25 % on the way and 15 % at 1 s, against the level set's 100 % alone.
+/// its box): measured 16.3 % at most on the way and 12.0 % off the first measure at 1 s.
+/// Bounded at 25 % on the way and 15 % at 1 s, against the level set's 99 % alone.
 TEST(TwoWayCoupling, SprayCarriesTheVolumeAThinSheetLosesOnImpact)
 {
     const auto alone = volumeChange(parseScene(sheetScene(R"({"coupling": "off"})"), "/"), false);
