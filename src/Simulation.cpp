@@ -3,6 +3,7 @@
 
 #include "core/Colliders.h"
 #include "core/Fields.h"
+#include "core/VolumeWatch.h"
 #include "io/ClosedSurface.h"
 #include "sph/OneWay.h"
 #include "stages/Stage.h"
@@ -319,6 +320,11 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     stats.velocityVoxels = mState.velocity->activeVoxelCount();
     stats.liquidVolume = liquidVolume(mState);
     stats.volumeTarget = mState.volumeTarget;
+    if (!mVolumeWarned) {
+        stats.volumeWarning =
+            volumeWarning(mScene, mState, stats.frame, stats.liquidVolume, stats.sprayVolume);
+        mVolumeWarned = !stats.volumeWarning.empty(); // once a run: report.json has the volumes
+    }
     checkVolumeHeld(stats);
     stats.wallSeconds = std::chrono::duration<double>(Clock::now() - frameStart).count();
     stats.peakMemoryMB = peakMemoryMB();

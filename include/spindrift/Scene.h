@@ -161,6 +161,10 @@ struct VolumeControlSpec {
     /// more than this fraction: volume control can no longer hold it, the run is no result (a
     /// coarse preview may lose a third of a splash and still be useful). 0: never stop.
     double maxError = 0.5;
+    /// The first frame whose liquid (+ two-way spray) is off the target by more than this
+    /// fraction gets a warning (progress output and report.json), with or without volume
+    /// control: liquid lost without a word is lost in the shot. 0: never warn.
+    double warnError = 0.03;
 };
 
 /// A liquid source: while start <= t < end its shape is filled with liquid moving at its velocity.

@@ -62,6 +62,9 @@ struct FrameStats {
     uint64_t sphUnknowns = 0;   ///< cells in the last SPH solve
     int sphIterations = 0;      ///< largest SPH CG iteration count over the substeps
     double peakMemoryMB = 0;    ///< peak resident set size of the process
+    /// Set on the first frame of a run whose liquid is off its target by more than
+    /// liquid.volume_control.warn_error: by how much, where, what helps (core/VolumeWatch.h).
+    std::string volumeWarning;
 };
 
 class Stage;
@@ -105,6 +108,7 @@ private:
     std::vector<std::unique_ptr<Stage>> mStages;
     std::unique_ptr<sph::OneWaySpray> mOneWay; ///< one-way coupling: the frame's spray pass
     bool mMovingColliders = false;
+    bool mVolumeWarned = false; ///< the run has said its liquid is off its target
     /// One-way: advance the spray over the frame just finished, then copy in this frame's
     /// removed markers at their frame-end state.
     void advanceOneWaySpray(double frameStart, double frameEnd,

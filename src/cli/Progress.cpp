@@ -45,6 +45,11 @@ void Progress::frameDone(const FrameStats& s, int frames, const std::string& fil
                              "time.max_substeps, to keep the CFL under time.max_cfl (listed in "
                              "report.json)\n", s.frame, s.substeps);
     }
+    if (!s.volumeWarning.empty()) {  // once a run (Simulation): the volumes are in report.json
+        if (mLineOpen) std::fprintf(stderr, "\n");
+        mLineOpen = false;
+        std::fprintf(stderr, "spindrift: warning: %s\n", s.volumeWarning.c_str());
+    }
     if (mTerminal) return;  // the live line says it all
     std::string sph;
     if (s.sprayVolume > 0)

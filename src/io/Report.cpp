@@ -85,6 +85,7 @@ void RunReport::addFrame(const FrameStats& s)
     if (s.substepsRaised)
         addWarning("frame " + std::to_string(s.frame) + ": " + std::to_string(s.substeps) +
                    " substeps, more than time.max_substeps, to keep the CFL under time.max_cfl");
+    if (!s.volumeWarning.empty()) addWarning(s.volumeWarning);
     if (s.pressureFailures > 0)
         addWarning("frame " + std::to_string(s.frame) + ": " + std::to_string(s.pressureFailures) +
                    " pressure solve(s) did not converge");

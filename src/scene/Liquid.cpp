@@ -127,11 +127,12 @@ namespace {
 VolumeControlSpec parseVolumeControl(const Json& liquid)
 {
     const std::string path = "liquid.volume_control";
-    const Json& j = getObject("liquid", liquid, "volume_control", {"enabled", "time_constant", "max_error"});
+    const Json& j = getObject("liquid", liquid, "volume_control", {"enabled", "time_constant", "max_error", "warn_error"});
     VolumeControlSpec v;
     v.enabled = getBool(path, j, "enabled", v.enabled);
     v.timeConstant = getNumber(path, j, "time_constant", v.timeConstant, kPositive);
     v.maxError = getNumber(path, j, "max_error", v.maxError, kNonNegative);
+    v.warnError = getNumber(path, j, "warn_error", v.warnError, kNonNegative);
     return v;
 }
 
@@ -300,7 +301,8 @@ Json liquidToJson(const LiquidSpec& l)
             {"sinks", timedShapesToJson(l.sinks, false)},
             {"volume_control", {{"enabled", l.volumeControl.enabled},
                                 {"time_constant", l.volumeControl.timeConstant},
-                                {"max_error", l.volumeControl.maxError}}},
+                                {"max_error", l.volumeControl.maxError},
+                                {"warn_error", l.volumeControl.warnError}}},
             {"active_depth", l.activeDepth}};
 }
 
