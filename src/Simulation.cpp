@@ -88,10 +88,13 @@ void Simulation::buildStages()
         if (!mScene.liquid.sources.empty()) mStages.push_back(makeLiquidSourcesStage(mScene));
         if (!mScene.liquid.sinks.empty()) mStages.push_back(makeLiquidSinksStage(mScene));
         if (mState.reservoirTop > 0) mStages.push_back(makeReservoirStage(mScene));
+        // Friction before the forces: it takes the flow's tangential velocity at the walls, not
+        // the gravity the pressure is about to balance (after them, a wetted wall kept a film a
+        // cell thick that the unbalanced pressure pushed up: a no-slip dam break gained 17 %).
+        if (mScene.physics.wallFriction > 0) mStages.push_back(makeWallFrictionStage(mScene));
         const auto& g = mScene.physics.gravity;
         if (g[0] != 0 || g[1] != 0 || g[2] != 0 || mScene.physics.vorticity > 0)
             mStages.push_back(makeForcesStage(mScene));
-        if (mScene.physics.wallFriction > 0) mStages.push_back(makeWallFrictionStage(mScene));
         if (spray.twoWay()) {
             for (auto& stage : makeTwoWayStages(mScene, makeExtrapolateStage(mScene)))
                 mStages.push_back(std::move(stage));
@@ -168,6 +171,15 @@ double Simulation::maxSprayVelocity() const
             return m;
         },
         [](double a, double b) { return std::isnan(a) || std::isnan(b) ? std::nan("") : std::max(a, b); });
+}
+
+/// SPH particles * dx^3 / target_particles_per_cell (m^3); 0 without spray.
+double Simulation::sprayVolume() const
+{
+    if (!mScene.spray.enabled()) return 0;
+    const double dx = mState.voxelSize();
+    const size_t n = mState.spray.size();
+    return double(n) * dx * dx * dx / mScene.spray.targetParticlesPerCell;
 }
 
 /// The longest step in which the fastest face (liquid, spray or moving collider), with what
@@ -270,10 +282,20 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
 
         SubstepDiagnostics diag;
         StepContext ctx{mScene, dt, diag, dt >= timeLeft};
+        const bool measure = mScene.output.stageVolumes;
+        if (measure && stats.stageVolumes.empty())
+            for (const auto& stage : mStages) stats.stageVolumes.push_back({stage->name()});
+        double liquid = measure ? liquidVolume(mState) : 0, spray = measure ? sprayVolume() : 0;
         for (size_t i = 0; i < mStages.size(); ++i) {
             const auto t0 = Clock::now();
             mStages[i]->run(mState, ctx);
             stageSeconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
+            if (!measure) continue;
+            const double l = liquidVolume(mState), p = sprayVolume();
+            stats.stageVolumes[i].liquid += l - liquid;
+            stats.stageVolumes[i].spray += p - spray;
+            liquid = l;
+            spray = p;
         }
         mState.time = dt >= timeLeft ? frameEnd : mState.time + dt;
         ++stats.substeps;
@@ -312,9 +334,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     stats.mistParticles = mState.mist.size();
     stats.bubbleParticles = mState.particles.count(ParticleKind::Bubble);
     if (mScene.spray.enabled()) {
-        const double dx = mState.voxelSize();
-        stats.sprayVolume =
-            double(stats.sprayParticles) * dx * dx * dx / mScene.spray.targetParticlesPerCell;
+        stats.sprayVolume = sprayVolume();
         stats.sphUnknowns = mState.sph.unknowns;
     }
     stats.velocityVoxels = mState.velocity->activeVoxelCount();

@@ -92,6 +92,35 @@ TEST(WallFriction, PartialSlipTakesTheFractionOffTheWallRowEachSubstep)
                 0.0, 1e-3 * u0);
 }
 
+/// The issue's dam break with volume control off: 0.3 x 0.4 x 0.3 m of water at 2 cm in a
+/// 1.2 x 0.6 x 0.3 m tank for 1.5 s, at wall friction @a f.
+class DamBreakAtWallFriction : public ::testing::TestWithParam<double> {};
+
+TEST_P(DamBreakAtWallFriction, MakesNoWater)
+{
+    // A wall condition moves no volume: what the level set holds can only fall below its start
+    // (the particle level set's own loss, which volume control would return). Before the fix
+    // no slip gained 17 % (friction after gravity left the pressure's push on the wall faces,
+    // and faces at the surface pinned the contact line: a film a cell thick up every wetted wall).
+    Scene scene = parseScene(R"({ "name": "dam",
+        "domain": { "min": [0,0,0], "max": [1.2,0.6,0.3], "voxel_size": 0.02 },
+        "time": { "fps": 24, "frames": 36 },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.3,0.4,0.3] } ],
+                    "volume_control": { "enabled": false } },
+        "spray": { "coupling": "off" } })",
+                             "/");
+    scene.physics.wallFriction = GetParam();
+    Simulation sim(scene);
+    const double start = sim.state().volumeTarget;
+    double highest = 0;
+    for (int f = 0; f < scene.time.frames; ++f)
+        highest = std::max(highest, sim.advanceFrame().liquidVolume / start - 1);
+    EXPECT_LT(highest, 0.01) << "wall_friction " << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(FreePartialAndNoSlip, DamBreakAtWallFriction,
+                         ::testing::Values(0.0, 0.5, 1.0));
+
 TEST(WallFriction, FreeSlipBuildsNoStageAndFrictionIsRefusedOutsideZeroToOne)
 {
     const Scene scene = parseScene(tinyScene("fr", 1), "/");

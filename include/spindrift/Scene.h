@@ -302,6 +302,9 @@ struct OutputSpec {
     bool previewCameraGiven = false;
     Vec3 previewEye{0, 0, 0}, previewTarget{0, 0, 0};
     double previewFov = 40; ///< horizontal, degrees
+    /// report.json's frames list each stage's change of the liquid and spray volume (a volume
+    /// measure after every stage: for finding where a scene loses, not for production runs).
+    bool stageVolumes = false;
 };
 
 struct Scene {

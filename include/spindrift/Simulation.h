@@ -43,6 +43,13 @@ struct FrameStats {
     double maxVelocity = 0;     ///< max |u| component (faces, SPH particles) at frame end (m/s)
     double wallSeconds = 0;
     std::vector<std::pair<std::string, double>> stageSeconds; ///< in stage order
+    /// output.stage_volumes: each stage's change of the liquid and of the spray volume (m^3),
+    /// summed over the frame's substeps, in stage order.
+    struct StageVolume {
+        std::string stage;
+        double liquid = 0, spray = 0;
+    };
+    std::vector<StageVolume> stageVolumes;
     double liquidVolume = 0;    ///< m^3
     double volumeTarget = 0;    ///< m^3, what volume control holds the liquid to
     double maxVolumeDivergence = 0; ///< largest |divergence| volume control asked for (1/s)
@@ -98,6 +105,7 @@ private:
     void buildStages();
     double substepLength(double timeLeft) const;
     void checkVolumeHeld(const FrameStats& stats) const;
+    double sprayVolume() const;
     /// The longest step at which the liquid's fastest face moves @a cfl cells and the fastest SPH
     /// particle @a sprayCfl.
     double stepAtCfl(double cfl, double sprayCfl, double timeLeft) const;

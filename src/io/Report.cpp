@@ -79,6 +79,11 @@ void RunReport::addFrame(const FrameStats& s)
                       {"failed_solves", s.pressureFailures}}},
         {"peak_memory_mb", s.peakMemoryMB},
     });
+    if (!s.stageVolumes.empty()) {
+        json volumes = json::object();
+        for (const auto& v : s.stageVolumes) volumes[v.stage] = {{"liquid", v.liquid}, {"spray", v.spray}};
+        mImpl->doc["frames"].back()["stage_volume_change"] = volumes;
+    }
     if (s.substepsLimited)
         addWarning("frame " + std::to_string(s.frame) + ": time.max_substeps limited the step; " +
                    "CFL reached " + std::to_string(s.maxCfl));

@@ -40,7 +40,7 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
 {
     const std::string path = "output";
     const Json& j = getObject("", root, path, {"dir", "channels", "compression", "half", "mesh", "preview",
-                                                   "preview_camera"});
+                                                   "preview_camera", "stage_volumes"});
     OutputSpec o;
     // A dir given in the scene is relative to the scene's folder; the default is relative to
     // the working directory, so `spindrift run scenes/x.json` writes ./out/x.
@@ -55,6 +55,7 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
     o.half = getBool(path, j, "half", o.half);
     o.mesh = getEnum(path, j, "mesh", o.mesh, kMeshNames);
     o.preview = getBool(path, j, "preview", o.preview);
+    o.stageVolumes = getBool(path, j, "stage_volumes", o.stageVolumes);
     if (find(j, "preview_camera")) {
         const std::string cp = child(path, "preview_camera");
         const Json& c = getObject(path, j, "preview_camera", {"eye", "target", "fov"});
@@ -82,7 +83,8 @@ Json outputToJson(const OutputSpec& o)
            {"compression", nameOf(o.compression, kCompressionNames)},
            {"half", o.half},
            {"mesh", nameOf(o.mesh, kMeshNames)},
-           {"preview", o.preview}};
+           {"preview", o.preview},
+           {"stage_volumes", o.stageVolumes}};
     if (o.previewCameraGiven)
         j["preview_camera"] = {{"eye", o.previewEye}, {"target", o.previewTarget},
                                {"fov", o.previewFov}};

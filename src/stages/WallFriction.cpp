@@ -1,12 +1,17 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file WallFriction.cpp
-/// @brief `wallFriction` (physics.wall_friction = f > 0): before the projection, the tangential
-/// velocity on faces beside a wall or collider moves toward the solid's by the fraction f,
-/// u <- u_s + (1 - f)(u - u_s). f = 1 is no slip (the face half a cell from the solid holds the
-/// solid's velocity, independent of the step); 0 < f < 1 is partial slip applied per substep, so
-/// it takes more off when there are more substeps (as production solvers' collision friction).
-/// Faces into the solid are the projection's, not touched here. The still reservoir of
-/// liquid.active_depth is liquid, not a wall: no friction on it.
+/// @brief `wallFriction` (physics.wall_friction = f > 0): before the forces and the
+/// projection, the tangential velocity on faces between two liquid cells beside a wall or
+/// collider moves toward the solid's by the fraction f, u <- u_s + (1 - f)(u - u_s). f = 1 is no
+/// slip (the face half a cell from the solid holds the solid's velocity, independent of the
+/// step); 0 < f < 1 is partial slip applied per substep, so it takes more off when there are more
+/// substeps (as production solvers' collision friction). Faces into the solid are the
+/// projection's, not touched here. The still reservoir of liquid.active_depth is liquid, not a
+/// wall: no friction on it.
+///
+/// Before the forces, because friction takes the flow's velocity, not the gravity the pressure
+/// is about to balance: after them, a wetted wall's faces kept only the pressure's push, which
+/// held a film a cell thick up the wall.
 #include "core/Boundary.h"
 #include "stages/Stage.h"
 
@@ -35,6 +40,7 @@ public:
         leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
             std::unique_ptr<tree::ValueAccessor<const FloatTree>> solid;
             std::unique_ptr<tree::ValueAccessor<const Vec3fTree>> solidVel;
+            tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
             if (s.collider) solid.reset(new tree::ValueAccessor<const FloatTree>(s.collider->tree()));
             if (s.colliderVelocity)
                 solidVel.reset(new tree::ValueAccessor<const Vec3fTree>(s.colliderVelocity->tree()));
@@ -74,6 +80,11 @@ public:
                             }
                     }
                     if (!beside) continue;
+                    // Liquid on both sides: a face at the free surface moves with the surface.
+                    // Held there, the contact line stayed where the liquid had wetted the wall
+                    // and the level set kept the film a cell thick (a no-slip dam break, volume
+                    // control off, gained 10 % by 1.1 s).
+                    if (!(phi.getValue(ijk) < 0 && phi.getValue(lo) < 0)) continue;
                     u[a] = us + mKeep * (u[a] - us);
                     changed = true;
                 }
