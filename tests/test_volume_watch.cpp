@@ -2,6 +2,7 @@
 /// The liquid off its target gets one warning, on the progress output and in report.json,
 /// saying by how much, where and what helps; a run that holds its liquid says nothing.
 #include "core/VolumeWatch.h"
+#include "core/Fields.h"
 #include "TestUtil.h"
 
 #include <spindrift/Run.h>
@@ -134,5 +135,28 @@ TEST(VolumeWatch, ContactCountsTheFacesOfABoxAgainstAirAndAgainstACollider)
         const LiquidContact c = liquidContact(s);
         EXPECT_NEAR(c.freeArea, 184 * face, 1e-9);
         EXPECT_NEAR(c.colliderArea, 24 * face, 1e-9);
+    }
+}
+
+TEST(VolumeWatch, StageVolumeChangesAddUpToEachFramesChange)
+{
+    // output.stage_volumes: the changes each stage made, summed, are the frame's change (the
+    // same measure before and after), and volume comes only from the stages that move liquid.
+    Scene scene = collapsingColumn();
+    scene.output.stageVolumes = true;
+    Simulation sim(scene);
+    double before = liquidVolume(sim.state());
+    for (int f = 0; f < 4; ++f) {
+        const FrameStats s = sim.advanceFrame();
+        ASSERT_EQ(s.stageVolumes.size(), sim.stageNames().size());
+        double sum = 0;
+        for (size_t i = 0; i < s.stageVolumes.size(); ++i) {
+            EXPECT_EQ(s.stageVolumes[i].stage, sim.stageNames()[i]);
+            sum += s.stageVolumes[i].liquid;
+            if (s.stageVolumes[i].stage == "applyForces" || s.stageVolumes[i].stage == "project")
+                EXPECT_EQ(s.stageVolumes[i].liquid, 0.0) << s.stageVolumes[i].stage;
+        }
+        EXPECT_NEAR(sum, s.liquidVolume - before, 1e-12);
+        before = s.liquidVolume;
     }
 }
