@@ -204,10 +204,8 @@ void Simulation::checkVolumeHeld(const FrameStats& stats) const
 {
     const VolumeControlSpec& vc = mScene.liquid.volumeControl;
     if (!vc.enabled || !(vc.maxError > 0) || !(stats.volumeTarget > 0)) return;
-    // Two-way spray is liquid that left the level set (its target counts it); in the other
-    // modes spray is not part of the target.
-    const double held = stats.liquidVolume + (mScene.spray.twoWay() ? stats.sprayVolume : 0.0);
-    const double error = held / stats.volumeTarget - 1;
+    // Two-way spray's exchanges with the liquid move the target (bookSprayExchange).
+    const double error = stats.liquidVolume / stats.volumeTarget - 1;
     if (std::abs(error) <= vc.maxError) return;
     char buf[400];
     std::snprintf(buf, sizeof(buf),
@@ -342,7 +340,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     stats.volumeTarget = mState.volumeTarget;
     if (!mVolumeWarned) {
         stats.volumeWarning =
-            volumeWarning(mScene, mState, stats.frame, stats.liquidVolume, stats.sprayVolume);
+            volumeWarning(mScene, mState, stats.frame, stats.liquidVolume);
         mVolumeWarned = !stats.volumeWarning.empty(); // once a run: report.json has the volumes
     }
     checkVolumeHeld(stats);

@@ -376,3 +376,82 @@ TEST(CouplingScenes, FigureScenesLoadTheirCollidersAndRunAFrameWithLiquidFromThe
         if (!scene.colliders.empty()) EXPECT_TRUE(sim.state().collider) << name;
     }
 }
+
+namespace {
+
+/// The issue's case: a block of spray at its target density (8 a cell) on a 0.4 x 0.2 x 0.2 m
+/// pool in a closed 0.4 x 0.4 x 0.2 m tank at 2 cm, defaults otherwise (volume control on).
+Scene sprayOnAPool(const std::string& coupling)
+{
+    return parseScene(R"({ "name": "block",
+      "domain": { "min": [0,0,0], "max": [0.4,0.4,0.2], "voxel_size": 0.02,
+                  "boundary": {"y+": "wall"} },
+      "time": { "fps": 24, "frames": 24 },
+      "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.2,0.2] } ] },
+      "spray": { "coupling": ")" + coupling + R"(", "conversion": true,
+                 "target_particles_per_cell": 8,
+                 "initial": [ { "type": "box", "min": [0.1,0.2,0.05], "max": [0.3,0.3,0.15],
+                                "particles_per_cell": 8 } ] } })",
+                      "/");
+}
+
+} // namespace
+
+/// Volume control holds liquid + spray in two-way coupling: the block converts in the first
+/// frame, and removal and reincorporation go on as it spreads. Before, the target ignored the
+/// spray and the total fell 10 % in 5 frames (the converted spray taken away again). The total
+/// still swings while volume control returns the level set's own loss (its time constant,
+/// 0.05 s): measured within -2.7 % and +5.2 %, +0.1 % at the end.
+TEST(TwoWayCoupling, VolumeControlHoldsLiquidPlusSprayThroughConversionAndRemoval)
+{
+    const Scene scene = sprayOnAPool("two_way");
+    const double placed = 0.4 * 0.2 * 0.2 + 0.2 * 0.1 * 0.1; // pool + block at n_t
+    Simulation sim(scene);
+    double worst = 0, sum = 0, last = 0;
+    for (int f = 0; f < scene.time.frames; ++f) {
+        const FrameStats s = sim.advanceFrame();
+        last = (s.liquidVolume + s.sprayVolume) / placed - 1;
+        if (f == 0) EXPECT_NEAR(last, 0.0, 0.01) << "the conversion frame";
+        worst = std::max(worst, std::abs(last));
+        sum += last;
+    }
+    EXPECT_LT(worst, 0.08);
+    EXPECT_LT(std::abs(sum / scene.time.frames), 0.01) << "the mean over the run";
+    EXPECT_LT(std::abs(last), 0.02);
+}
+
+/// One-way spray is an extra: volume control holds the liquid to its own volume, whatever the
+/// spray does (a drop splashing into the pool of the case above makes it).
+TEST(OneWayCoupling, VolumeControlHoldsTheLiquidAlone)
+{
+    const Scene scene = parseScene(R"({ "name": "splash",
+      "domain": { "min": [0,0,0], "max": [0.4,0.4,0.2], "voxel_size": 0.02,
+                  "boundary": {"y+": "wall"} },
+      "time": { "fps": 24, "frames": 12 },
+      "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.4,0.2,0.2] },
+                               { "type": "sphere", "center": [0.2,0.32,0.1], "radius": 0.05 } ] },
+      "spray": { "coupling": "one_way" } })",
+                                   "/");
+    Simulation sim(scene);
+    const double target = sim.state().volumeTarget;
+    FrameStats s;
+    for (int f = 0; f < scene.time.frames; ++f) {
+        s = sim.advanceFrame();
+        EXPECT_EQ(s.volumeTarget, target) << "frame " << f + 1;
+    }
+    EXPECT_GT(s.sprayParticles, 0u) << "no spray: the case tests nothing";
+}
+
+/// fig3_glass as shipped (two-way, conversion on): a 0.08 x 0.06 m source pours at 1.2 m/s for
+/// 1.2 s from a 6 cm deep box, 0.0072 m^3. The run ends with liquid + spray at what was poured;
+/// before, volume control made back the liquid that became spray and the total ended at +48 %.
+TEST(CouplingScenes, TheGlassEndsWithLiquidPlusSprayAtWhatWasPoured)
+{
+    Scene scene = loadScene(std::string(SPINDRIFT_SOURCE_DIR) + "/scenes/fig3_glass.json");
+    Simulation sim(scene);
+    const double poured = 0.08 * 0.06 * (1.2 * 1.2 + 0.06);
+    FrameStats s;
+    for (int f = 0; f < scene.time.frames; ++f) s = sim.advanceFrame();
+    ASSERT_GT(s.sprayVolume, 0.1 * poured) << "the glass makes spray: the case tests nothing";
+    EXPECT_NEAR((s.liquidVolume + s.sprayVolume) / poured, 1.0, 0.01);
+}

@@ -56,22 +56,21 @@ LiquidContact liquidContact(const SimState& s)
     return {n.free * face, n.solid * face};
 }
 
-std::string volumeWarning(const Scene& scene, const SimState& s, int frame, double liquidVolume,
-                          double sprayVolume)
+std::string volumeWarning(const Scene& scene, const SimState& s, int frame, double liquidVolume)
 {
     const VolumeControlSpec& vc = scene.liquid.volumeControl;
     if (!(vc.warnError > 0) || !(s.volumeTarget > 0)) return {};
     const bool twoWay = scene.spray.twoWay();
-    const double held = liquidVolume + (twoWay ? sprayVolume : 0.0);
-    const double error = held / s.volumeTarget - 1;
+    // The target is the liquid's, two-way spray's exchanges with it booked (VolumeControl.h).
+    const double error = liquidVolume / s.volumeTarget - 1;
     if (!(std::abs(error) > vc.warnError)) return {};
 
     const double dx = s.voxelSize();
     char buf[320];
     std::string msg;
-    std::snprintf(buf, sizeof(buf), "frame %d: the liquid%s is %.1f %% %s its target (%.4g of %.4g m^3)",
-                  frame, twoWay ? " with its spray" : "", 100 * std::abs(error),
-                  error < 0 ? "below" : "above", held, s.volumeTarget);
+    std::snprintf(buf, sizeof(buf), "frame %d: the liquid is %.1f %% %s its target (%.4g of %.4g m^3)",
+                  frame, 100 * std::abs(error), error < 0 ? "below" : "above", liquidVolume,
+                  s.volumeTarget);
     msg = buf;
     const LiquidContact contact = liquidContact(s);
     const double depthCells = contact.freeArea > 0 ? liquidVolume / contact.freeArea / dx : 0;

@@ -18,11 +18,10 @@ struct LiquidContact {
 };
 LiquidContact liquidContact(const SimState& s);
 
-/// The warning for a frame whose liquid (with two-way spray, which the target counts) is off
-/// its target by more than liquid.volume_control.warn_error: one line saying by how much,
-/// where when the shape tells (spread thinner than the cells resolve, held against colliders)
-/// and what helps. Empty when the liquid is within it.
-std::string volumeWarning(const Scene& scene, const SimState& s, int frame, double liquidVolume,
-                          double sprayVolume);
+/// The warning for a frame whose liquid is off its target (two-way spray's exchanges with it
+/// booked) by more than liquid.volume_control.warn_error: one line saying by how much, where
+/// when the shape tells (spread thinner than the cells resolve, held against colliders) and what
+/// helps. Empty when the liquid is within it.
+std::string volumeWarning(const Scene& scene, const SimState& s, int frame, double liquidVolume);
 
 } // namespace spindrift

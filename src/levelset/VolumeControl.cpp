@@ -27,6 +27,14 @@ double volumeControlDivergence(SimState& s, const VolumeControlSpec& spec, doubl
     return c;
 }
 
+void bookSprayExchange(SimState& s, const Scene& scene, double particles)
+{
+    if (!scene.spray.twoWay() || particles == 0) return;
+    const double dx = s.voxelSize();
+    s.volumeTarget = std::max(0.0, s.volumeTarget + particles * dx * dx * dx /
+                                                       scene.spray.targetParticlesPerCell);
+}
+
 double openSideOutflow(const SimState& s, const Scene& scene)
 {
     using namespace openvdb;

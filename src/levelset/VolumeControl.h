@@ -27,4 +27,12 @@ double volumeControlDivergence(SimState& state, const VolumeControlSpec& spec, d
 /// moves the surface by: liquid that leaves the domain is no loss for volume control to return.
 double openSideOutflow(const SimState& state, const Scene& scene);
 
+/// Two-way coupling: @a particles SPH particles (negative: liquid into spray) moved between the
+/// spray and the liquid (removal of escaped markers, reincorporation, conversion of dense
+/// spray). Each is dx^3 / spray.target_particles_per_cell of liquid, which the liquid's target
+/// gains or loses, so volume control holds liquid + spray: what the level set could not hold and
+/// the spray carries is not made again in the liquid, and spray that joins it is not taken away.
+/// One-way spray and off: nothing (one-way's spray is an extra, the liquid holds its own).
+void bookSprayExchange(SimState& state, const Scene& scene, double particles);
+
 } // namespace spindrift

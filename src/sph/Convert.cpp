@@ -19,6 +19,7 @@
 
 #include "core/Boundary.h"
 #include "levelset/ParticleLevelSet.h"
+#include "levelset/VolumeControl.h"
 
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/Composite.h>
@@ -152,6 +153,7 @@ Conversion convertDense(SimState& s, const Scene& scene, const Settings& st)
     const size_t converted = s.spray.moveKindTo(ParticleKind::Negative, p);
     if (converted) s.spray.sortByLeaf(*s.xform);
     result.particles = converted;
+    bookSprayExchange(s, scene, double(converted));
     if (scene.pls.enabled) {
         BoolTree band(*mask);
         tools::dilateActiveValues(band, 2, tools::NN_FACE, tools::IGNORE_TILES);

@@ -7,6 +7,7 @@
 #include "core/Fields.h"
 #include "core/MacSampler.h"
 #include "levelset/ParticleLevelSet.h"
+#include "levelset/VolumeControl.h"
 #include "sph/Sph.h"
 #include "stages/Stage.h"
 
@@ -149,6 +150,7 @@ public:
             settleMarkers(phi, s.spray, mSettings, sampleVelocity, &log, domain, solid);
             const size_t removed = p.moveKindTo(ParticleKind::Spray, s.spray);
             const size_t rejoined = s.spray.moveKindTo(ParticleKind::Negative, p);
+            bookSprayExchange(s, ctx.scene, double(rejoined) - double(removed));
             if (removed || rejoined || s.spray.buckets.empty()) s.spray.sortByLeaf(*s.xform);
         }
         if (spray.oneWay())
