@@ -203,7 +203,7 @@ int main(int argc, char** argv)
                  "errors against a reference, wall time, memory, convergence order; csv, json, plot");
     sweep->add_option("case", sweepOptions.caseName,
                       "zalesak | deformation | hydrostatic | standing_wave | dam_break | "
-                      "sph_targeting")
+                      "splash_volume | sheet_volume | sph_targeting")
         ->required();
     sweep->add_option("--resolutions", sweepResolutions,
                       "N,N,...: the resolution ladder (default: the case's, see README)");

@@ -95,6 +95,43 @@ Json damBreakScene(int n)
                   {"volume_control", {{"enabled", false}}}}}};
 }
 
+// splash_volume: a 0.3 x 0.4 x 0.3 m column breaking in a 1.2 x 0.6 x 0.3 m tank for 2 s (it
+// strikes the far wall, runs up it and breaks back); sheet_volume: a sheet 6 cm thick falling
+// 0.3 m onto a block in a 0.8 x 0.6 x 0.4 m tank, 1 s. Volume control off in both: what the
+// level set (and two-way spray, when asked for) holds of what it started with.
+constexpr double kSplashSeconds = 2.0, kSheetSeconds = 1.0;
+
+Json splashScene(int n)
+{
+    const double dx = 0.3 / n;
+    return Json{{"name", "sweep_splash_volume"},
+                {"domain",
+                 {{"min", {0, 0, 0}},
+                  {"max", {wholeCells(1.2, dx), wholeCells(0.6, dx), wholeCells(0.3, dx)}},
+                  {"voxel_size", dx}}},
+                {"time", {{"fps", 24}, {"frames", int(std::lround(24 * kSplashSeconds))}}},
+                {"liquid",
+                 {{"initial", Json::array({box({0, 0, 0}, {0.3, 0.4, 0.3})})},
+                  {"volume_control", {{"enabled", false}}}}},
+                {"spray", {{"coupling", "off"}}}};
+}
+
+Json sheetScene(int n)
+{
+    const double dx = 0.8 / n;
+    return Json{{"name", "sweep_sheet_volume"},
+                {"domain",
+                 {{"min", {0, 0, 0}},
+                  {"max", {wholeCells(0.8, dx), wholeCells(0.6, dx), wholeCells(0.4, dx)}},
+                  {"voxel_size", dx}}},
+                {"time", {{"fps", 24}, {"frames", int(std::lround(24 * kSheetSeconds))}}},
+                {"liquid",
+                 {{"initial", Json::array({box({0.2, 0.44, 0}, {0.6, 0.5, 0.4})})},
+                  {"volume_control", {{"enabled", false}}}}},
+                {"colliders", Json::array({box({0.3, -1, -1}, {0.5, 0.16, 9})})},
+                {"spray", {{"coupling", "off"}}}};
+}
+
 Json sphScene(int n)
 {
     const double dx = 1.0 / n;
@@ -405,6 +442,31 @@ Measures runDamBreak(const Scene& scene, const std::string& dataFile)
     return m;
 }
 
+/// The liquid's (and liquid + spray's) loss against the start, at the end and the worst on the
+/// way (a loss is positive; a gain counts as its size).
+Measures runVolumeLoss(const Scene& scene)
+{
+    Simulation sim(scene);
+    const double v0 = liquidVolume(sim.state());
+    Totals t;
+    double worst = 0, liquid = 0, total = 0;
+    for (int f = 0; f < scene.time.frames; ++f) {
+        const FrameStats s = sim.advanceFrame();
+        t.add(s);
+        liquid = 1 - s.liquidVolume / v0;
+        total = 1 - (s.liquidVolume + s.sprayVolume) / v0;
+        worst = std::max(worst, std::abs(total));
+    }
+    Measures m;
+    m.errors = {{"liquid_loss", std::abs(liquid)},
+                {"total_loss", std::abs(total)},
+                {"total_loss_worst", worst}};
+    m.values = {{"liquid_loss_signed", liquid}, {"total_loss_signed", total}};
+    m.substeps = t.substeps;
+    m.cgIterations = t.cg;
+    return m;
+}
+
 Measures runSphTargeting(const Scene& scene)
 {
     Simulation sim(scene);
@@ -463,6 +525,20 @@ const std::vector<CaseInfo>& allCases()
          "column a wide, 2a tall (n^2 = 2), 4-cell slab, volume control off; reference: Martin "
          "& Moyce 1952 surge front over T = t sqrt(2g/a) in [1.4, 3.5]",
          true},
+        {"splash_volume", {10, 15}, {"liquid_loss", "total_loss", "total_loss_worst"},
+         {"liquid loss |1 - V/V0| at 2 s", "liquid + spray loss at 2 s",
+          "liquid + spray, worst on the way"},
+         "cells across the 0.3 m column (15: 2 cm)",
+         "0.3 x 0.4 x 0.3 m column in a 1.2 x 0.6 x 0.3 m tank, 2 s, free slip, volume control "
+         "off (--param spray.coupling=off,two_way); exact: the start's volume",
+         true},
+        {"sheet_volume", {20, 40}, {"liquid_loss", "total_loss", "total_loss_worst"},
+         {"liquid loss |1 - V/V0| at 1 s", "liquid + spray loss at 1 s",
+          "liquid + spray, worst on the way"},
+         "cells across the 0.8 m tank (20: 4 cm, the sheet 1.5 cells thick)",
+         "a sheet 6 cm thick falling 0.3 m onto a block, 1 s, volume control off (--param "
+         "spray.coupling=off,two_way); exact: the start's volume",
+         true},
         {"sph_targeting", {16, 32}, {"density_error"},
          {"core density |W / (n_t target) - 1|"},
          "cells across the 1 m tank",
@@ -515,6 +591,8 @@ Json rungScene(const Rung& r)
     Json scene = c.name == "hydrostatic"     ? hydrostaticScene(r.resolution)
                  : c.name == "standing_wave" ? standingWaveScene(r.resolution)
                  : c.name == "dam_break"     ? damBreakScene(r.resolution)
+                 : c.name == "splash_volume" ? splashScene(r.resolution)
+                 : c.name == "sheet_volume"  ? sheetScene(r.resolution)
                                              : sphScene(r.resolution);
     for (const auto& [key, value] : r.fixed) setPath(scene, key, paramValue(value));
     if (!r.key.empty()) setPath(scene, r.key, paramValue(r.value));
@@ -554,6 +632,7 @@ Measures runRung(const Rung& r)
     if (c.name == "hydrostatic") return runHydrostatic(scene);
     if (c.name == "standing_wave") return runStandingWave(scene);
     if (c.name == "dam_break") return runDamBreak(scene, r.dataFile);
+    if (c.name == "splash_volume" || c.name == "sheet_volume") return runVolumeLoss(scene);
     return runSphTargeting(scene);
 }
 
