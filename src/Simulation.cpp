@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <spindrift/Simulation.h>
 
+#include "core/Approach.h"
 #include "core/Colliders.h"
 #include "core/Fields.h"
 #include "core/VolumeWatch.h"
@@ -230,7 +231,11 @@ double Simulation::stepAtCfl(double cfl, double sprayCfl, double timeLeft) const
         fastest = std::max(fastest,
                            colliderTranslationSpeed(mScene, mState.time, mState.time + timeLeft));
     fastest = std::max(fastest, activeSourceSpeed(mScene, mState.time, mState.time + timeLeft));
-    return std::min(cflStepLength(fastest, gmag, mState.voxelSize(), cfl), sprayStep);
+    const double liquidStep = cflStepLength(fastest, gmag, mState.voxelSize(), cfl);
+    // Liquid closing on a solid across air: within the cells this step can cross.
+    const double approach =
+        approachStepLength(mState, mScene, mScene.time.approachCfl, int(std::ceil(cfl)) + 1);
+    return std::min(std::min(liquidStep, approach), sprayStep);
 }
 
 /// Split what is left of the frame evenly into steps no longer than @a longest (no sliver

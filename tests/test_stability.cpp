@@ -4,6 +4,7 @@
 /// the stress suite (`spindrift stress`) asked for, each against an independent number.
 #include "TestUtil.h"
 
+#include "core/Approach.h"
 #include "core/Fields.h"
 
 #include <spindrift/Cache.h>
@@ -221,4 +222,67 @@ TEST(VolumeGuard, RaisingMaxErrorResumesTheStoppedRun)
     Scene c = a;
     c.liquid.volumeControl.timeConstant *= 2;
     EXPECT_NE(sceneFingerprint(a), sceneFingerprint(c));
+}
+
+namespace {
+
+/// A sheet 3 cells thick (0.4 x 0.06 x 0.4 m at 2 cm) falling 0.28 m onto the floor of a
+/// 0.8 x 0.6 x 0.4 m tank, volume control off: it strikes at 2.3 m/s in frame 7.
+Scene fallingSheet(double approachCfl)
+{
+    Scene scene = parseScene(R"({ "name": "sheet",
+        "domain": { "min": [0,0,0], "max": [0.8,0.6,0.4], "voxel_size": 0.02 },
+        "time": { "fps": 24, "frames": 8 },
+        "liquid": { "initial": [ { "type": "box", "min": [0.2,0.28,0], "max": [0.6,0.34,0.4] } ],
+                    "volume_control": { "enabled": false } },
+        "spray": { "coupling": "off" } })",
+                             "/");
+    scene.time.approachCfl = approachCfl;
+    return scene;
+}
+
+double volumeAfter(const Scene& scene)
+{
+    Simulation sim(scene);
+    const double v0 = liquidVolume(sim.state());
+    FrameStats s;
+    for (int f = 0; f < scene.time.frames; ++f) s = sim.advanceFrame();
+    return s.liquidVolume / v0;
+}
+
+} // namespace
+
+TEST(StepControl, ASheetStrikingTheFloorIsNotPressedIntoIt)
+{
+    // Without the approach limit the step (CFL 2.35) carries the sheet its whole way into the
+    // floor before the pressure sees the contact: 21 % of it is left a frame after the strike.
+    // Closing at most the gap a step (the default), 84 % is (the rest goes as the sheet spreads
+    // thinner than a cell).
+    const double limited = volumeAfter(fallingSheet(1.0));
+    const double unlimited = volumeAfter(fallingSheet(0));
+    EXPECT_GT(limited, 0.75);
+    EXPECT_LT(unlimited, 0.5) << "the strike no longer loses without the limit: the case tests nothing";
+}
+
+TEST(StepControl, TheApproachStepClosesTheGivenFractionOfTheGapWithGravitysGain)
+{
+    // One layer of liquid cells 2 cells (the gap) above the floor, falling at w: the step is
+    // the root of (w + g dt) dt = f gap dx.
+    Scene scene = fallingSheet(0.5);
+    SimState s = makeInitialState(scene);
+    const double dx = 0.02, w = 1.5, g = 9.81, f = 0.5, gap = 2;
+    s.surface = openvdb::FloatGrid::create(float(3 * dx));
+    s.surface->setTransform(s.xform->copy());
+    s.velocity->tree().clear();
+    auto phi = s.surface->getAccessor();
+    auto vel = s.velocity->getAccessor();
+    for (int i = 10; i < 20; ++i)
+        for (int k = 5; k < 15; ++k) {
+            for (int j = 0; j < 6; ++j) phi.setValue(openvdb::Coord(i, j, k), float(dx));
+            phi.setValue(openvdb::Coord(i, 2, k), float(-0.5 * dx));
+            for (int j = 2; j <= 3; ++j) vel.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(0, float(-w), 0));
+        }
+    const double expected = 2 * f * gap * dx / (w + std::sqrt(w * w + 4 * g * f * gap * dx));
+    EXPECT_NEAR(approachStepLength(s, scene, f, 4), expected, 1e-9);
+    EXPECT_TRUE(std::isinf(approachStepLength(s, scene, 0, 4)));
 }

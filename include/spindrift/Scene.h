@@ -110,6 +110,12 @@ struct TimeSpec {
     /// a larger `cfl` is lowered to it (both with a warning). Above it the interface loses
     /// volume (stress suite).
     double maxCfl = 5;
+    /// A liquid surface facing a wall or collider across air closes at most this fraction of the
+    /// gap in a step: the pressure sees the contact before the liquid is pressed into the solid
+    /// (a level set cannot be compressed back; core/Approach.h). 1 (the whole gap, not past it)
+    /// kept 84 % of a sheet a frame after it struck a floor, 0.5 the same at 1.3x the substeps
+    /// of a 64^3 dam break (1 costs 1.1x). 0: no limit.
+    double approachCfl = 1.0;
     double effectiveCfl() const { return cfl < maxCfl ? cfl : maxCfl; }
 };
 

@@ -48,13 +48,15 @@ DomainSpec parseDomain(const Json& root)
 TimeSpec parseTime(const Json& root)
 {
     const std::string path = "time";
-    const Json& j = getObject("", root, path, {"fps", "frames", "cfl", "max_substeps", "max_cfl"});
+    const Json& j = getObject("", root, path, {"fps", "frames", "cfl", "max_substeps", "max_cfl",
+                                                   "approach_cfl"});
     TimeSpec t;
     t.fps = getNumber(path, j, "fps", t.fps, kPositive);
     t.frames = getInt(path, j, "frames", t.frames, kAtLeastOne);
     t.cfl = getNumber(path, j, "cfl", t.cfl, kPositive);
     t.maxSubsteps = getInt(path, j, "max_substeps", t.maxSubsteps, kAtLeastOne);
     t.maxCfl = getNumber(path, j, "max_cfl", t.maxCfl, Limit{0, true, 100, false});
+    t.approachCfl = getNumber(path, j, "approach_cfl", t.approachCfl, kNonNegative);
     return t;
 }
 
@@ -103,7 +105,7 @@ Json domainToJson(const DomainSpec& d)
 Json timeToJson(const TimeSpec& t)
 {
     return {{"fps", t.fps}, {"frames", t.frames}, {"cfl", t.cfl}, {"max_substeps", t.maxSubsteps},
-            {"max_cfl", t.maxCfl}};
+            {"max_cfl", t.maxCfl}, {"approach_cfl", t.approachCfl}};
 }
 
 Json physicsToJson(const PhysicsSpec& p)

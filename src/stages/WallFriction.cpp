@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file WallFriction.cpp
 /// @brief `wallFriction` (physics.wall_friction = f > 0): before the forces and the
-/// projection, the tangential velocity on faces between two liquid cells beside a wall or
-/// collider moves toward the solid's by the fraction f, u <- u_s + (1 - f)(u - u_s). f = 1 is no
+/// projection, the tangential velocity on faces between two liquid cells (half a cell or more
+/// inside the liquid) beside a wall or collider moves toward the solid's by the fraction f, u <- u_s + (1 - f)(u - u_s). f = 1 is no
 /// slip (the face half a cell from the solid holds the solid's velocity, independent of the
 /// step); 0 < f < 1 is partial slip applied per substep, so it takes more off when there are more
 /// substeps (as production solvers' collision friction). Faces into the solid are the
@@ -41,6 +41,7 @@ public:
             std::unique_ptr<tree::ValueAccessor<const FloatTree>> solid;
             std::unique_ptr<tree::ValueAccessor<const Vec3fTree>> solidVel;
             tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
+            const float inside = -0.5f * float(s.voxelSize());
             if (s.collider) solid.reset(new tree::ValueAccessor<const FloatTree>(s.collider->tree()));
             if (s.colliderVelocity)
                 solidVel.reset(new tree::ValueAccessor<const Vec3fTree>(s.colliderVelocity->tree()));
@@ -80,11 +81,12 @@ public:
                             }
                     }
                     if (!beside) continue;
-                    // Liquid on both sides: a face at the free surface moves with the surface.
-                    // Held there, the contact line stayed where the liquid had wetted the wall
-                    // and the level set kept the film a cell thick (a no-slip dam break, volume
-                    // control off, gained 10 % by 1.1 s).
-                    if (!(phi.getValue(ijk) < 0 && phi.getValue(lo) < 0)) continue;
+                    // Liquid on both sides, half a cell in from its surface: a face at the free
+                    // surface moves with it. Held there, the contact line stayed where the
+                    // liquid had wetted the wall and the level set gained volume at it (a no-slip
+                    // dam break, volume control off: +10 % with every face beside the wall, +3.3 %
+                    // with those between two liquid cells, none with these).
+                    if (!(phi.getValue(ijk) < inside && phi.getValue(lo) < inside)) continue;
                     u[a] = us + mKeep * (u[a] - us);
                     changed = true;
                 }
