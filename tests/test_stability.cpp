@@ -261,7 +261,7 @@ TEST(StepControl, ASheetStrikingTheFloorIsNotPressedIntoIt)
     const double limited = volumeAfter(fallingSheet(1.0));
     const double unlimited = volumeAfter(fallingSheet(0));
     EXPECT_GT(limited, 0.75);
-    EXPECT_LT(unlimited, 0.5) << "the strike no longer loses without the limit: the case tests nothing";
+    EXPECT_LT(unlimited, 0.5) << "the strike no longer loses without the limit: no test";
 }
 
 TEST(StepControl, TheApproachStepClosesTheGivenFractionOfTheGapWithGravitysGain)
@@ -280,7 +280,8 @@ TEST(StepControl, TheApproachStepClosesTheGivenFractionOfTheGapWithGravitysGain)
         for (int k = 5; k < 15; ++k) {
             for (int j = 0; j < 6; ++j) phi.setValue(openvdb::Coord(i, j, k), float(dx));
             phi.setValue(openvdb::Coord(i, 2, k), float(-0.5 * dx));
-            for (int j = 2; j <= 3; ++j) vel.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(0, float(-w), 0));
+            for (int j = 2; j <= 3; ++j)
+                vel.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(0, float(-w), 0));
         }
     const double expected = 2 * f * gap * dx / (w + std::sqrt(w * w + 4 * g * f * gap * dx));
     EXPECT_NEAR(approachStepLength(s, scene, f, 4), expected, 1e-9);

@@ -116,7 +116,8 @@ TEST(VolumeWatch, ContactCountsTheFacesOfABoxAgainstAirAndAgainstACollider)
     // leaves 8 x 4 x 6 cells: 2 (8*4 + 4*6 + 8*6) - 24 = 184 free faces, 24 against the solid.
     const char* json = R"({ "name": "box",
         "domain": { "min": [0,0,0], "max": [0.2,0.2,0.2], "voxel_size": 0.01 },
-        "liquid": { "initial": [ { "type": "box", "min": [0.04,0.04,0.04], "max": [0.14,0.08,0.10] } ] },
+        "liquid": { "initial": [ { "type": "box", "min": [0.04,0.04,0.04],
+                                   "max": [0.14,0.08,0.10] } ] },
         "colliders": [ %s ] })";
     const double face = 1e-4;
     {

@@ -59,7 +59,9 @@ struct SimState {
     SphFields sph;                        ///< diffuse SPH grids (null without SPH)
     std::vector<double> sourceCarry;      ///< SPH sources: fraction of a particle owed
     int lastReseedFrame = 0;              ///< frame of the last particle reseed
-    double volumeTarget = 0;              ///< liquid volume to hold (m^3): initial + sources - outflow - sinks, two-way spray exchanges booked
+    /// liquid volume to hold (m^3): initial + sources - outflow - sinks, with two-way spray's
+    /// exchanges with the liquid booked (levelset/VolumeControl.h)
+    double volumeTarget = 0;
     double volumeErrorIntegral = 0;       ///< time integral of the relative volume error (s)
     /// Share of the initial shapes' exact volume their sampled level set held before the
     /// surface was shifted to hold it all (-1: no exact volume; 1: held as sampled).

@@ -60,8 +60,10 @@ double approachStepLength(const SimState& s, const Scene& scene, double fraction
                             // The cell's velocity towards the solid, and gravity's along it.
                             Coord hi = c;
                             hi[a] += 1;
-                            const double u = 0.5 * double(vel.getValue(c)[a] + vel.getValue(hi)[a]);
-                            const double w = std::max(0.0, dir * u), accel = std::max(0.0, dir * g[a]);
+                            const double u =
+                                0.5 * double(vel.getValue(c)[a] + vel.getValue(hi)[a]);
+                            const double w = std::max(0.0, dir * u);
+                            const double accel = std::max(0.0, dir * g[a]);
                             if (!(w > 0) && !(accel > 0)) continue;
                             // (w + accel dt) dt = fraction * gap * dx, cancellation-free.
                             const double l = fraction * gap * dx;

@@ -68,13 +68,15 @@ std::string volumeWarning(const Scene& scene, const SimState& s, int frame, doub
     const double dx = s.voxelSize();
     char buf[320];
     std::string msg;
-    std::snprintf(buf, sizeof(buf), "frame %d: the liquid is %.1f %% %s its target (%.4g of %.4g m^3)",
-                  frame, 100 * std::abs(error), error < 0 ? "below" : "above", liquidVolume,
+    std::snprintf(buf, sizeof(buf),
+                  "frame %d: the liquid is %.1f %% %s its target (%.4g of %.4g m^3)", frame,
+                  100 * std::abs(error), error < 0 ? "below" : "above", liquidVolume,
                   s.volumeTarget);
     msg = buf;
     const LiquidContact contact = liquidContact(s);
     const double depthCells = contact.freeArea > 0 ? liquidVolume / contact.freeArea / dx : 0;
-    const double touching = contact.colliderArea / std::max(1e-30, contact.freeArea + contact.colliderArea);
+    const double touching =
+        contact.colliderArea / std::max(1e-30, contact.freeArea + contact.colliderArea);
     std::string where;
     if (contact.freeArea > 0 && depthCells < 2.5) {
         std::snprintf(buf, sizeof(buf),
@@ -91,7 +93,8 @@ std::string volumeWarning(const Scene& scene, const SimState& s, int frame, doub
     msg += where;
     // What helps, for this scene's settings.
     std::string helps = "finer cells (domain.voxel_size)";
-    if (!twoWay && error < 0) helps += ", spray.coupling \"two_way\" (spray carries what the level set cannot hold)";
+    if (!twoWay && error < 0)
+        helps += ", spray.coupling \"two_way\" (spray carries what the level set cannot hold)";
     if (!vc.enabled) helps += ", liquid.volume_control.enabled (returns the level set's loss)";
     else helps += ", a shorter liquid.volume_control.time_constant";
     msg += "; " + helps + " would help";

@@ -81,7 +81,8 @@ void RunReport::addFrame(const FrameStats& s)
     });
     if (!s.stageVolumes.empty()) {
         json volumes = json::object();
-        for (const auto& v : s.stageVolumes) volumes[v.stage] = {{"liquid", v.liquid}, {"spray", v.spray}};
+        for (const auto& v : s.stageVolumes)
+            volumes[v.stage] = {{"liquid", v.liquid}, {"spray", v.spray}};
         mImpl->doc["frames"].back()["stage_volume_change"] = volumes;
     }
     if (s.substepsLimited)

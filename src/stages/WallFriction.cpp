@@ -2,12 +2,12 @@
 /// @file WallFriction.cpp
 /// @brief `wallFriction` (physics.wall_friction = f > 0): before the forces and the
 /// projection, the tangential velocity on faces between two liquid cells (half a cell or more
-/// inside the liquid) beside a wall or collider moves toward the solid's by the fraction f, u <- u_s + (1 - f)(u - u_s). f = 1 is no
-/// slip (the face half a cell from the solid holds the solid's velocity, independent of the
-/// step); 0 < f < 1 is partial slip applied per substep, so it takes more off when there are more
-/// substeps (as production solvers' collision friction). Faces into the solid are the
-/// projection's, not touched here. The still reservoir of liquid.active_depth is liquid, not a
-/// wall: no friction on it.
+/// inside the liquid) beside a wall or collider moves toward the solid's by the fraction f,
+/// u <- u_s + (1 - f)(u - u_s). f = 1 is no slip (the face half a cell from the solid holds the
+/// solid's velocity, independent of the step); 0 < f < 1 is partial slip applied per substep,
+/// so it takes more off when there are more substeps (as production solvers' collision
+/// friction). Faces into the solid are the projection's, not touched here. The still reservoir
+/// of liquid.active_depth is liquid, not a wall: no friction on it.
 ///
 /// Before the forces, because friction takes the flow's velocity, not the gravity the pressure
 /// is about to balance: after them, a wetted wall's faces kept only the pressure's push, which
