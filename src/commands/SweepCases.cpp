@@ -101,35 +101,35 @@ Json damBreakScene(int n)
 // level set (and two-way spray, when asked for) holds of what it started with.
 constexpr double kSplashSeconds = 2.0, kSheetSeconds = 1.0;
 
-Json splashScene(int n)
+/// A tank of whole cells of @a dx holding the box @a liquid, 24 fps for @a seconds, volume
+/// control and spray off: the two volume cases' common set-up.
+Json volumeLossScene(const std::string& name, const Vec3& tank, double dx, double seconds,
+                     const Json& liquid)
 {
-    const double dx = 0.3 / n;
-    return Json{{"name", "sweep_splash_volume"},
+    return Json{{"name", name},
                 {"domain",
                  {{"min", {0, 0, 0}},
-                  {"max", {wholeCells(1.2, dx), wholeCells(0.6, dx), wholeCells(0.3, dx)}},
+                  {"max",
+                   {wholeCells(tank[0], dx), wholeCells(tank[1], dx), wholeCells(tank[2], dx)}},
                   {"voxel_size", dx}}},
-                {"time", {{"fps", 24}, {"frames", int(std::lround(24 * kSplashSeconds))}}},
+                {"time", {{"fps", 24}, {"frames", int(std::lround(24 * seconds))}}},
                 {"liquid",
-                 {{"initial", Json::array({box({0, 0, 0}, {0.3, 0.4, 0.3})})},
-                  {"volume_control", {{"enabled", false}}}}},
+                 {{"initial", Json::array({liquid})}, {"volume_control", {{"enabled", false}}}}},
                 {"spray", {{"coupling", "off"}}}};
+}
+
+Json splashScene(int n)
+{
+    return volumeLossScene("sweep_splash_volume", {1.2, 0.6, 0.3}, 0.3 / n, kSplashSeconds,
+                           box({0, 0, 0}, {0.3, 0.4, 0.3}));
 }
 
 Json sheetScene(int n)
 {
-    const double dx = 0.8 / n;
-    return Json{{"name", "sweep_sheet_volume"},
-                {"domain",
-                 {{"min", {0, 0, 0}},
-                  {"max", {wholeCells(0.8, dx), wholeCells(0.6, dx), wholeCells(0.4, dx)}},
-                  {"voxel_size", dx}}},
-                {"time", {{"fps", 24}, {"frames", int(std::lround(24 * kSheetSeconds))}}},
-                {"liquid",
-                 {{"initial", Json::array({box({0.2, 0.44, 0}, {0.6, 0.5, 0.4})})},
-                  {"volume_control", {{"enabled", false}}}}},
-                {"colliders", Json::array({box({0.3, -1, -1}, {0.5, 0.16, 9})})},
-                {"spray", {{"coupling", "off"}}}};
+    Json scene = volumeLossScene("sweep_sheet_volume", {0.8, 0.6, 0.4}, 0.8 / n, kSheetSeconds,
+                                 box({0.2, 0.44, 0}, {0.6, 0.5, 0.4}));
+    scene["colliders"] = Json::array({box({0.3, -1, -1}, {0.5, 0.16, 9})});
+    return scene;
 }
 
 Json sphScene(int n)
