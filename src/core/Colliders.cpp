@@ -384,9 +384,11 @@ void extendSurfaceIntoColliders(SimState& s)
         }
     }
     for (int round = 0; round < 6; ++round) {
-        normalizeLevelSet(*s.surface, int(LEVEL_SET_HALF_WIDTH), &near);
-        extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize());
+        BoolTree continued(false);
+        extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize(), 0.0, &continued);
+        normalizeLevelSet(*s.surface, int(LEVEL_SET_HALF_WIDTH), &near, &continued);
     }
+    extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize());
 }
 
 void ColliderSet::place(SimState& s, double t)

@@ -32,6 +32,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 namespace spindrift {
@@ -47,7 +48,8 @@ struct SolidVoxel {
 
 } // namespace
 
-void extendIntoSolid(FloatTree& phiTree, const FloatTree& solidTree, double dx, double onFace)
+void extendIntoSolid(FloatTree& phiTree, const FloatTree& solidTree, double dx, double onFace,
+                     BoolTree* continued)
 {
     const float inside = float(onFace * dx);
     // The solid voxels of the band, shallowest first: each one's upwind neighbours (a cell
@@ -76,6 +78,8 @@ void extendIntoSolid(FloatTree& phiTree, const FloatTree& solidTree, double dx, 
 
     tree::ValueAccessor<FloatTree> phi(phiTree);
     tree::ValueAccessor<const FloatTree> solid(solidTree);
+    std::optional<tree::ValueAccessor<BoolTree>> done;
+    if (continued) done.emplace(*continued);
     // grad phi at the solid voxels done so far, NaN in a component no neighbour knew.
     constexpr float kUnknown = std::numeric_limits<float>::quiet_NaN();
     Vec3fTree gradientTree{Vec3f(kUnknown)};
@@ -164,6 +168,7 @@ void extendIntoSolid(FloatTree& phiTree, const FloatTree& solidTree, double dx, 
         value /= weight;
         const float background = phiTree.background();
         phi.setValueOnly(c, std::clamp(float(value), -background, background));
+        if (done) done->setValueOn(c);
     }
 }
 

@@ -16,6 +16,7 @@
 #include "core/Tiles.h"
 #include "core/LeafStencil.h"
 #include "core/SparseClip.h"
+#include "core/SolidExtension.h"
 #include "levelset/Normalize.h"
 
 #include <openvdb/openvdb.h>
@@ -195,10 +196,21 @@ inline void clearFalseInsideTiles(openvdb::FloatTree& tree, const openvdb::Coord
 /// tank's only crossing is the one clipping makes at the edge of the kept region, and
 /// normalisation is what turns it into band values. (FastSweeping's sdfToSdf was measured as
 /// the alternative: it lost the whole Zalesak sphere at 50^3 and ran 20x slower.)
+/// Given the colliders' level set @a solid, the liquid's field is first continued into it
+/// (extendIntoSolid) and the voxels so continued are read, not changed. Normalised with the
+/// rest, they left the continuation during the very iterations that read them, and the liquid
+/// beside a curved face followed (a sphere through a still surface on a row of faces grew 1.6x
+/// a second after 6 s, to 8.8e-5 m/s at 10 s; held, 3e-8). Solid voxels with no liquid band
+/// beside them (a thin floor's underside) are normalised as before: they close the band there,
+/// and held at their old value the flood fill called the air under a floor liquid.
 inline void reinitializeLevelSet(openvdb::FloatGrid& surface,
-                                 const openvdb::CoordBBox* domain = nullptr)
+                                 const openvdb::CoordBBox* domain = nullptr,
+                                 const openvdb::FloatTree* solid = nullptr)
 {
-    normalizeLevelSet(surface); // LevelSetTracker::normalize(), leaf-local
+    openvdb::BoolTree continued(false);
+    if (solid) extendIntoSolid(surface.tree(), *solid, surface.voxelSize()[0], 0.0, &continued);
+    normalizeLevelSet(surface, int(openvdb::LEVEL_SET_HALF_WIDTH), nullptr,
+                      solid ? &continued : nullptr);
     openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(surface);
     tracker.prune();
     openvdb::tools::signedFloodFill(surface.tree());

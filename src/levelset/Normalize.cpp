@@ -44,7 +44,8 @@ private:
 
 } // namespace
 
-void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region)
+void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region,
+                       const BoolTree* held)
 {
     using LeafT = FloatTree::LeafNodeType;
     constexpr int kReach = 3; // WENO5's one-sided stencils
@@ -60,11 +61,18 @@ void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region)
             Block block(phi.tree(), kReach);
             std::optional<tree::ValueAccessor<const BoolTree>> inRegion;
             if (region) inRegion.emplace(*region);
+            std::optional<tree::ValueAccessor<const BoolTree>> isHeld;
+            if (held) isHeld.emplace(*held);
             for (auto leaf = r.begin(); leaf; ++leaf) {
                 if (inRegion && !inRegion->isValueOn(leaf->origin())) continue;
                 block.load(leaf->origin());
                 float* out = &next[leaf.pos() * LeafT::SIZE];
+                const auto* heldLeaf = isHeld ? isHeld->probeConstLeaf(leaf->origin()) : nullptr;
                 for (auto it = leaf->cbeginValueOn(); it; ++it) {
+                    if (heldLeaf && heldLeaf->isValueOn(it.pos())) {
+                        out[it.pos()] = *it;
+                        continue;
+                    }
                     const BlockStencil stencil(block, it.getCoord());
                     const float normSqGradPhi =
                         math::ISGradientNormSqrd<math::HJWENO5_BIAS>::result(stencil);

@@ -13,9 +13,12 @@ namespace spindrift {
 
 /// Reinitialise the active values of level set @a phi in place by @a iterations steps of
 /// LevelSetTracker's normalisation PDE (dt = 0.3 dx each); inactive values are read, never
-/// changed. Given @a region, only the leaves whose origin it holds active are changed.
+/// changed. Given @a region, only the leaves whose origin it holds active are changed; given
+/// @a held, the voxels it holds active keep their values (the liquid's field continued into a
+/// collider, which the iterations read but do not own: core/SolidExtension.h).
 void normalizeLevelSet(openvdb::FloatGrid& phi,
                        int iterations = int(openvdb::LEVEL_SET_HALF_WIDTH),
-                       const openvdb::BoolTree* region = nullptr);
+                       const openvdb::BoolTree* region = nullptr,
+                       const openvdb::BoolTree* held = nullptr);
 
 } // namespace spindrift

@@ -236,7 +236,10 @@ size_t correctWithEscapedMarkers(FloatGrid& phi, const ParticleSet& p, const Flo
     return escaped;
 }
 
-void reinitialize(FloatGrid& phi, const CoordBBox* domain) { reinitializeLevelSet(phi, domain); }
+void reinitialize(FloatGrid& phi, const CoordBBox* domain, const FloatTree* solid)
+{
+    reinitializeLevelSet(phi, domain, solid);
+}
 
 namespace {
 

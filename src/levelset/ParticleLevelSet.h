@@ -61,8 +61,10 @@ size_t correctWithEscapedMarkers(openvdb::FloatGrid& phi, const ParticleSet& par
                                  const openvdb::FloatGrid* solid = nullptr,
                                  MarkerPhi* read = nullptr);
 
-/// Reinitialise phi to |grad phi| = 1 on its band, trim it and flood the interior signs.
-void reinitialize(openvdb::FloatGrid& phi, const openvdb::CoordBBox* domain = nullptr);
+/// Reinitialise phi to |grad phi| = 1 on its band, trim it and flood the interior signs; given
+/// the colliders' @a solid, over the liquid's field continued into it (reinitializeLevelSet).
+void reinitialize(openvdb::FloatGrid& phi, const openvdb::CoordBBox* domain = nullptr,
+                  const openvdb::FloatTree* solid = nullptr);
 
 /// r = clamp(s phi(x), rmin, rmax) for every marker.
 void adjustRadii(const openvdb::FloatGrid& phi, ParticleSet& particles, const PlsSettings& s);

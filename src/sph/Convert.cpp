@@ -122,7 +122,8 @@ Conversion convertDense(SimState& s, const Scene& scene, const Settings& st)
     }
     tools::csgUnion(*s.surface, *blob);
     const CoordBBox domain = s.cellBox();
-    reinitialize(*s.surface, &domain);
+    const FloatTree* solid = s.collider ? &s.collider->tree() : nullptr;
+    reinitialize(*s.surface, &domain, solid);
 
     // Reclassify: spray now in the liquid becomes negative markers (it joins the markers' set);
     // positive markers in it become bubbles.

@@ -258,8 +258,11 @@ private:
                 return v;
             };
         }, false);
-        if (s.collider) extendIntoSolid(s.surface->tree(), s.collider->tree(), dx);
-        if (mReinitialize) reinitializeLevelSet(*s.surface, &domain);
+        // Reinitialisation continues the advected liquid into the colliders first; without it,
+        // that is this stage's last word.
+        const FloatTree* solid = s.collider ? &s.collider->tree() : nullptr;
+        if (mReinitialize) reinitializeLevelSet(*s.surface, &domain, solid);
+        else if (solid) extendIntoSolid(s.surface->tree(), *solid, dx);
     }
 
     bool mMacCormack;

@@ -132,7 +132,7 @@ public:
         const FloatGrid* solid = s.collider.get();
         correctWithEscapedMarkers(phi, p, solid);
         const CoordBBox cells = s.cellBox();
-        reinitialize(phi, &cells);
+        reinitialize(phi, &cells, solid ? &solid->tree() : nullptr);
         MarkerPhi read; // settle's phi at the markers, but where the correction changed it
         correctWithEscapedMarkers(phi, p, solid, &read);
         const Vec3fGrid& mac = *s.velocity;
