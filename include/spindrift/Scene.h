@@ -42,18 +42,41 @@ struct RigidMotion {
     bool empty() const { return translate.empty() && rotate.empty(); }
 };
 
+/// A random sea from a wave spectrum, synthesised on a tileable patch (core/Spectrum.h).
+struct SpectrumSpec {
+    /// jonswap: Hasselmann et al. 1973; pierson_moskowitz: the fully developed sea (1964);
+    /// phillips: Tessendorf's wavenumber spectrum (2001), cos^2 about the wind.
+    enum class Model { Jonswap, PiersonMoskowitz, Phillips };
+    Model model = Model::Jonswap;
+    double windSpeed = 10;          ///< U10 (m/s)
+    Vec3 windDirection{1, 0, 0};    ///< horizontal; normalised by the parser
+    double fetch = 0;               ///< jonswap: m (sets the peak and alpha); 0: peak_period
+    double peakPeriod = 0;          ///< s; 0: from fetch (jonswap) or the wind (the others)
+    double gamma = 3.3;             ///< jonswap peak enhancement
+    double spreading = 10;          ///< s of the cos^2s(theta / 2) directional spreading
+    double significantHeight = 0;   ///< Hs (m): scales the spectrum to it; 0: the model's own
+    double patchSize = 0;           ///< m: the tileable patch; 0: 10 peak wavelengths
+    int resolution = 128;           ///< components per side of the patch
+    std::uint64_t seed = 1;
+    double chop = 0;                ///< Tessendorf's horizontal displacement, 0..1
+    double minWavelength = 0;       ///< m: shorter components are left out
+    double maxWavelength = 0;       ///< m: longer components are left out; 0: none
+};
+
 /// One wave of an ocean shape. Heights and lengths in metres; `direction` is horizontal (x, z).
 struct WaveSpec {
     /// solitary: eta = H sech^2(K (s - x0)), K = sqrt(3H / (4 h^3)), c = sqrt(g (h + H)), with
     /// the long-wave velocity u = c eta / (h + eta) (depth-uniform), w from continuity.
     /// linear: Airy, eta = H/2 cos(theta); stokes: second order (Dean & Dalrymple 1991).
-    enum class Type { Solitary, Linear, Stokes };
+    /// spectrum: a random sea (`spectrum`), superposed with the others.
+    enum class Type { Solitary, Linear, Stokes, Spectrum };
     Type type = Type::Solitary;
     double height = 0;       ///< H: solitary crest above the still level; linear/stokes crest to trough
     double x0 = 0;           ///< solitary: crest position along `direction` at t = 0
     double wavelength = 0;   ///< linear, stokes
     double phase = 0;        ///< linear, stokes: theta = k s - omega t + phase (radians)
     Vec3 direction{1, 0, 0}; ///< normalised by the parser; y must be 0
+    SpectrumSpec spectrum;   ///< spectrum
 };
 
 /// A still sea filling the domain's horizontal extent from the floor (domain.min y) up to `level`

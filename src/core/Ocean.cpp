@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "core/Ocean.h"
 
+#include "core/Spectrum.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -20,10 +22,15 @@ OceanField::OceanField(const OceanSpec& spec) : mSpec(spec), mDepth(spec.level -
 {
     const double g = spec.gravity, h = mDepth;
     for (const WaveSpec& ws : spec.waves) {
-        Wave w{ws, 1, 0, 0, 0, 0};
+        Wave w{ws, 1, 0, 0, 0, 0, nullptr};
         const double n = std::hypot(ws.direction[0], ws.direction[2]);
         if (n > 0) { w.dirX = ws.direction[0] / n; w.dirZ = ws.direction[2] / n; }
-        if (ws.type == WaveSpec::Type::Solitary) {
+        if (ws.type == WaveSpec::Type::Spectrum) {
+            w.sea = std::make_shared<const SpectralSea>(ws.spectrum, h, g);
+            w.omega = w.sea->peakOmega();
+            w.k = 2.0 * M_PI / w.sea->peakWavelength();
+            w.c = w.omega / w.k;
+        } else if (ws.type == WaveSpec::Type::Solitary) {
             w.k = std::sqrt(3.0 * ws.height / (4.0 * h * h * h));
             w.c = std::sqrt(g * (h + ws.height));
         } else {
@@ -41,6 +48,10 @@ double OceanField::elevation(double x, double z, double t) const
 {
     double eta = 0;
     for (const Wave& w : mWaves) {
+        if (w.sea) {
+            eta += w.sea->elevation(x, z, t);
+            continue;
+        }
         const double s = along(w, x, z);
         if (w.spec.type == WaveSpec::Type::Solitary) {
             eta += w.spec.height * sech2(w.k * (s - w.spec.x0 - w.c * t));
@@ -62,6 +73,12 @@ std::array<double, 2> OceanField::slope(double x, double z, double t) const
     double along_ = 0;
     std::array<double, 2> g{0, 0};
     for (const Wave& w : mWaves) {
+        if (w.sea) {
+            const auto d = w.sea->slope(x, z, t);
+            g[0] += d[0];
+            g[1] += d[1];
+            continue;
+        }
         const double s = along(w, x, z);
         if (w.spec.type == WaveSpec::Type::Solitary) {
             const double arg = w.k * (s - w.spec.x0 - w.c * t);
@@ -86,6 +103,11 @@ Vec3 OceanField::velocity(const Vec3& p, double t) const
     Vec3 u{0, 0, 0};
     const double h = mDepth;
     for (const Wave& w : mWaves) {
+        if (w.sea) {
+            const Vec3 v = w.sea->velocity(p[0], p[1] - mSpec.level, p[2], t);
+            for (int a = 0; a < 3; ++a) u[a] += v[a];
+            continue;
+        }
         const double s = along(w, p[0], p[2]);
         double horizontal = 0, vertical = 0;
         if (w.spec.type == WaveSpec::Type::Solitary) {
@@ -130,7 +152,8 @@ double OceanField::minElevation() const
 {
     double m = 0;
     for (const Wave& w : mWaves)
-        if (w.spec.type != WaveSpec::Type::Solitary) m -= 0.5 * w.spec.height;  // Stokes: -a + b
+        if (w.sea) m -= w.sea->bound();
+        else if (w.spec.type != WaveSpec::Type::Solitary) m -= 0.5 * w.spec.height; // Stokes: -a + b
     return m;
 }
 
@@ -138,6 +161,7 @@ double OceanField::maxElevation() const
 {
     double m = 0;
     for (const Wave& w : mWaves) {
+        if (w.sea) { m += w.sea->bound(); continue; }
         if (w.spec.type == WaveSpec::Type::Solitary) { m += w.spec.height; continue; }
         const double a = 0.5 * w.spec.height;
         m += a;

@@ -6,7 +6,11 @@
 
 #include <spindrift/Scene.h>
 
+#include <memory>
+
 namespace spindrift {
+
+class SpectralSea;
 
 class OceanField {
 public:
@@ -28,8 +32,10 @@ public:
     /// A lower bound of eta over all (x, z): the deepest trough the waves can add up to.
     double minElevation() const;
     /// Crest speed of wave @a i: sqrt(g (h + H)) for a solitary wave, the linear phase speed
-    /// omega / k otherwise.
+    /// omega / k otherwise (a spectrum's: at its peak).
     double celerity(std::size_t i) const;
+    /// Wave @a i's random sea; null unless it is a spectrum.
+    const SpectralSea* spectrum(std::size_t i) const { return mWaves.at(i).sea.get(); }
 
 private:
     struct Wave {
@@ -38,6 +44,7 @@ private:
         double k;           ///< solitary: K; periodic: wavenumber 2 pi / L
         double c;           ///< crest speed
         double omega;       ///< periodic: angular frequency
+        std::shared_ptr<const SpectralSea> sea; ///< spectrum
     };
     double along(const Wave& w, double x, double z) const { return w.dirX * x + w.dirZ * z; }
     OceanSpec mSpec;

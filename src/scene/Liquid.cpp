@@ -27,10 +27,55 @@ const ShapeKeys kShapeKeys[] = {
     {ShapeSpec::Type::Ocean, {"level"}, {"waves"}},
 };
 
+Vec3 horizontalDirection(const std::string& path, const Json& j, const char* key, Vec3 def)
+{
+    Vec3 d = getVec3(path, j, key, def);
+    if (d[1] != 0) failValue(child(path, key), "must be horizontal (y = 0)", *find(j, key));
+    const double n = std::hypot(d[0], d[2]);
+    if (!(n > 0)) failValue(child(path, key), "must not be zero", *find(j, key));
+    return {d[0] / n, 0.0, d[2] / n};
+}
+
+SpectrumSpec parseSpectrum(const std::string& path, const Json& j)
+{
+    checkUnknownKeys(j, path,
+                     {"type", "model", "wind_speed", "wind_direction", "fetch", "peak_period",
+                      "gamma", "spreading", "significant_height", "patch_size", "resolution",
+                      "seed", "chop", "min_wavelength", "max_wavelength"});
+    SpectrumSpec s;
+    s.model = getEnum(path, j, "model", s.model, kSpectrumModelNames);
+    s.windSpeed = getNumber(path, j, "wind_speed", s.windSpeed, kPositive);
+    if (find(j, "wind_direction"))
+        s.windDirection = horizontalDirection(path, j, "wind_direction", s.windDirection);
+    s.fetch = getNumber(path, j, "fetch", s.fetch, kNonNegative);
+    s.peakPeriod = getNumber(path, j, "peak_period", s.peakPeriod, kNonNegative);
+    if (s.model == SpectrumSpec::Model::Jonswap && s.fetch == 0 && s.peakPeriod == 0)
+        fail(path, "a jonswap spectrum needs \"fetch\" or \"peak_period\"");
+    s.gamma = getNumber(path, j, "gamma", s.gamma, kAtLeastOne);
+    s.spreading = getNumber(path, j, "spreading", s.spreading, kPositive);
+    s.significantHeight = getNumber(path, j, "significant_height", s.significantHeight, kNonNegative);
+    s.patchSize = getNumber(path, j, "patch_size", s.patchSize, kNonNegative);
+    s.resolution = getInt(path, j, "resolution", s.resolution, Limit{8, false, 1024, false});
+    if (s.resolution % 2 != 0)
+        failValue(child(path, "resolution"), "must be even", *find(j, "resolution"));
+    s.seed = std::uint64_t(getInt(path, j, "seed", int(s.seed), kNonNegative));
+    s.chop = getNumber(path, j, "chop", s.chop, kUnitInterval);
+    s.minWavelength = getNumber(path, j, "min_wavelength", s.minWavelength, kNonNegative);
+    s.maxWavelength = getNumber(path, j, "max_wavelength", s.maxWavelength, kNonNegative);
+    if (s.maxWavelength > 0 && !(s.maxWavelength > s.minWavelength))
+        failValue(child(path, "max_wavelength"), "must exceed min_wavelength",
+                  *find(j, "max_wavelength"));
+    return s;
+}
+
 WaveSpec parseWave(const std::string& path, const Json& j)
 {
     WaveSpec w;
     w.type = getShapeType(path, j, kWaveTypeNames);
+    if (w.type == WaveSpec::Type::Spectrum) {
+        w.spectrum = parseSpectrum(path, j);
+        return w;
+    }
     const bool solitary = w.type == WaveSpec::Type::Solitary;
     if (solitary) checkUnknownKeys(j, path, {"type", "height", "x0", "direction"});
     else checkUnknownKeys(j, path, {"type", "height", "wavelength", "direction", "phase"});
@@ -41,12 +86,7 @@ WaveSpec parseWave(const std::string& path, const Json& j)
     w.x0 = getNumber(path, j, "x0", w.x0);
     w.wavelength = getNumber(path, j, "wavelength", w.wavelength, kPositive);
     w.phase = getNumber(path, j, "phase", w.phase);
-    w.direction = getVec3(path, j, "direction", w.direction);
-    if (w.direction[1] != 0)
-        failValue(child(path, "direction"), "must be horizontal (y = 0)", *find(j, "direction"));
-    const double n = std::hypot(w.direction[0], w.direction[2]);
-    if (!(n > 0)) failValue(child(path, "direction"), "must not be zero", *find(j, "direction"));
-    w.direction = {w.direction[0] / n, 0.0, w.direction[2] / n};
+    if (find(j, "direction")) w.direction = horizontalDirection(path, j, "direction", w.direction);
     return w;
 }
 
@@ -201,6 +241,25 @@ Json shapeToJson(const ShapeSpec& s)
         j["level"] = s.ocean.level;
         Json waves = Json::array();
         for (const WaveSpec& w : s.ocean.waves) {
+            if (w.type == WaveSpec::Type::Spectrum) {
+                const SpectrumSpec& p = w.spectrum;
+                waves.push_back({{"type", nameOf(w.type, kWaveTypeNames)},
+                                 {"model", nameOf(p.model, kSpectrumModelNames)},
+                                 {"wind_speed", p.windSpeed},
+                                 {"wind_direction", p.windDirection},
+                                 {"fetch", p.fetch},
+                                 {"peak_period", p.peakPeriod},
+                                 {"gamma", p.gamma},
+                                 {"spreading", p.spreading},
+                                 {"significant_height", p.significantHeight},
+                                 {"patch_size", p.patchSize},
+                                 {"resolution", p.resolution},
+                                 {"seed", p.seed},
+                                 {"chop", p.chop},
+                                 {"min_wavelength", p.minWavelength},
+                                 {"max_wavelength", p.maxWavelength}});
+                continue;
+            }
             Json jw{{"type", nameOf(w.type, kWaveTypeNames)}, {"height", w.height},
                     {"direction", w.direction}};
             if (w.type == WaveSpec::Type::Solitary) jw["x0"] = w.x0;
@@ -275,7 +334,8 @@ void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSp
             if (w.type == WaveSpec::Type::Solitary && w.height > 0.78 * h)
                 fail(child(wp, "height"), "must be at most 0.78 x the depth (" + formatNumber(h) +
                                               " m): higher solitary waves break at once");
-            if (w.type != WaveSpec::Type::Solitary && w.height > w.wavelength / 7)
+            if ((w.type == WaveSpec::Type::Linear || w.type == WaveSpec::Type::Stokes) &&
+                w.height > w.wavelength / 7)
                 fail(child(wp, "height"), "must be at most wavelength / 7 (the steepest "
                                           "Stokes wave)");
         }

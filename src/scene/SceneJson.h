@@ -97,7 +97,12 @@ inline constexpr Named<ShapeSpec::Type> kSolidShapeTypeNames[] = {{"box", ShapeS
                                                            {"mesh", ShapeSpec::Type::Mesh}};
 inline constexpr Named<WaveSpec::Type> kWaveTypeNames[] = {{"solitary", WaveSpec::Type::Solitary},
                                                     {"linear", WaveSpec::Type::Linear},
-                                                    {"stokes", WaveSpec::Type::Stokes}};
+                                                    {"stokes", WaveSpec::Type::Stokes},
+                                                    {"spectrum", WaveSpec::Type::Spectrum}};
+inline constexpr Named<SpectrumSpec::Model> kSpectrumModelNames[] = {
+    {"jonswap", SpectrumSpec::Model::Jonswap},
+    {"pierson_moskowitz", SpectrumSpec::Model::PiersonMoskowitz},
+    {"phillips", SpectrumSpec::Model::Phillips}};
 inline constexpr Named<ShapeSpec::OpenMesh> kOpenMeshNames[] = {
     {"shell", ShapeSpec::OpenMesh::Shell}, {"refuse", ShapeSpec::OpenMesh::Refuse}};
 inline constexpr Named<OutputSpec::Mesh> kMeshNames[] = {
