@@ -217,7 +217,16 @@ void Simulation::checkVolumeHeld(const FrameStats& stats) const
     throw SimulationError(buf);
 }
 
-double Simulation::stepAtCfl(double cfl, double sprayCfl, double timeLeft) const
+std::string substepsRaisedReason(const FrameStats& s)
+{
+    return "frame " + std::to_string(s.frame) + ": " + std::to_string(s.substeps) +
+           " substeps, more than time.max_substeps, " +
+           (s.raisedForApproach ? "so that liquid closing on a wall or collider across air "
+                                  "closes at most time.approach_cfl of the gap a step"
+                                : "to keep the CFL under time.max_cfl");
+}
+
+double Simulation::stepAtCfl(double cfl, double sprayCfl, double timeLeft, bool* byApproach) const
 {
     const auto& g = mScene.physics.gravity;
     const double gmag = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
@@ -235,6 +244,7 @@ double Simulation::stepAtCfl(double cfl, double sprayCfl, double timeLeft) const
     // Liquid closing on a solid across air: within the cells this step can cross.
     const double approach =
         approachStepLength(mState, mScene, mScene.time.approachCfl, int(std::ceil(cfl)) + 1);
+    if (byApproach) *byApproach = approach < liquidStep && approach < sprayStep;
     return std::min(std::min(liquidStep, approach), sprayStep);
 }
 
@@ -271,13 +281,16 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         if (stats.substeps + 1 >= mScene.time.maxSubsteps && dt < timeLeft) {
             // The frame should end in this step; it may exceed `cfl` but never `max_cfl`,
             // beyond which the interface loses its volume: then the frame takes more steps.
-            const double ceiling = stepAtCfl(mScene.time.maxCfl, mScene.time.maxCfl, timeLeft);
+            bool byApproach = false;
+            const double ceiling =
+                stepAtCfl(mScene.time.maxCfl, mScene.time.maxCfl, timeLeft, &byApproach);
             if (ceiling >= timeLeft) {
                 dt = timeLeft;
                 stats.substepsLimited = true;
             } else {
                 dt = evenStep(timeLeft, ceiling);
                 stats.substepsRaised = true;
+                stats.raisedForApproach = stats.raisedForApproach || byApproach;
             }
         }
         stats.maxCfl = std::max(

@@ -264,6 +264,31 @@ TEST(StepControl, ASheetStrikingTheFloorIsNotPressedIntoIt)
     EXPECT_LT(unlimited, 0.5) << "the strike no longer loses without the limit: no test";
 }
 
+TEST(StepControl, AFrameRaisedByTheApproachLimitSaysSo)
+{
+    // One substep a frame allowed and the velocity's CFL no limit: only the approach limit
+    // (a tenth of the gap a step) can raise the substeps, as the sheet nears the floor, and the
+    // warning must name it, not max_cfl. The same sheet without the limit is never raised.
+    Scene scene = fallingSheet(0.1);
+    scene.time.maxSubsteps = 1;
+    scene.time.maxCfl = 12; // the sheet falls at under 3 m/s: a CFL of 6 at one step a frame
+    scene.time.cfl = 12;
+    const auto raised = [](const Scene& sc) {
+        Simulation sim(sc);
+        std::string reason;
+        for (int f = 0; f < sc.time.frames && reason.empty(); ++f) {
+            const FrameStats s = sim.advanceFrame();
+            if (s.substepsRaised) reason = substepsRaisedReason(s);
+        }
+        return reason;
+    };
+    const std::string reason = raised(scene);
+    EXPECT_NE(reason.find("time.approach_cfl"), std::string::npos) << reason;
+    EXPECT_EQ(reason.find("time.max_cfl"), std::string::npos) << reason;
+    scene.time.approachCfl = 0;
+    EXPECT_EQ(raised(scene), "");
+}
+
 TEST(StepControl, TheApproachStepClosesTheGivenFractionOfTheGapWithGravitysGain)
 {
     // One layer of liquid cells 2 cells (the gap) above the floor, falling at w: the step is

@@ -39,6 +39,9 @@ struct FrameStats {
     int substeps = 0;
     bool substepsLimited = false; ///< time.max_substeps forced a step above the CFL limit
     bool substepsRaised = false;  ///< more substeps than time.max_substeps, to keep time.max_cfl
+    /// Of a raised frame: whether the step at max_cfl was the approach limit's (liquid closing
+    /// on a solid across air, time.approach_cfl) rather than the velocity's.
+    bool raisedForApproach = false;
     double maxCfl = 0;          ///< largest max|u| dt / dx over the substeps
     double maxVelocity = 0;     ///< max |u| component (faces, SPH particles) at frame end (m/s)
     double wallSeconds = 0;
@@ -74,6 +77,10 @@ struct FrameStats {
     std::string volumeWarning;
 };
 
+/// Why a frame took more substeps than time.max_substeps (FrameStats::substepsRaised): what the
+/// progress line's warning and report.json say.
+std::string substepsRaisedReason(const FrameStats& stats);
+
 class Stage;
 namespace sph {
 class OneWaySpray;
@@ -108,7 +115,8 @@ private:
     double sprayVolume() const;
     /// The longest step at which the liquid's fastest face moves @a cfl cells and the fastest SPH
     /// particle @a sprayCfl.
-    double stepAtCfl(double cfl, double sprayCfl, double timeLeft) const;
+    /// Given @a byApproach, whether the approach limit set the step.
+    double stepAtCfl(double cfl, double sprayCfl, double timeLeft, bool* byApproach = nullptr) const;
     double maxSprayVelocity() const;
 
     Scene mScene;

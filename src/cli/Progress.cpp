@@ -41,9 +41,8 @@ void Progress::frameDone(const FrameStats& s, int frames, const std::string& fil
         mWarnedRaised = true;
         if (mLineOpen) std::fprintf(stderr, "\n");
         mLineOpen = false;
-        std::fprintf(stderr, "spindrift: warning: frame %d took %d substeps, more than "
-                             "time.max_substeps, to keep the CFL under time.max_cfl (listed in "
-                             "report.json)\n", s.frame, s.substeps);
+        std::fprintf(stderr, "spindrift: warning: %s (listed in report.json)\n",
+                     substepsRaisedReason(s).c_str());
     }
     if (!s.volumeWarning.empty()) {  // once a run (Simulation): the volumes are in report.json
         if (mLineOpen) std::fprintf(stderr, "\n");

@@ -58,6 +58,7 @@ void RunReport::addFrame(const FrameStats& s)
         {"substeps", s.substeps},
         {"substeps_limited", s.substepsLimited},
         {"substeps_raised", s.substepsRaised},
+        {"substeps_raised_for_approach", s.raisedForApproach},
         {"max_velocity", s.maxVelocity},
         {"max_cfl", s.maxCfl},
         {"liquid_volume", s.liquidVolume},
@@ -88,9 +89,7 @@ void RunReport::addFrame(const FrameStats& s)
     if (s.substepsLimited)
         addWarning("frame " + std::to_string(s.frame) + ": time.max_substeps limited the step; " +
                    "CFL reached " + std::to_string(s.maxCfl));
-    if (s.substepsRaised)
-        addWarning("frame " + std::to_string(s.frame) + ": " + std::to_string(s.substeps) +
-                   " substeps, more than time.max_substeps, to keep the CFL under time.max_cfl");
+    if (s.substepsRaised) addWarning(substepsRaisedReason(s));
     if (!s.volumeWarning.empty()) addWarning(s.volumeWarning);
     if (s.pressureFailures > 0)
         addWarning("frame " + std::to_string(s.frame) + ": " + std::to_string(s.pressureFailures) +
