@@ -302,7 +302,7 @@ TEST(LeafCachedSamplers, FollowingMovesTheBlockOnlyAfterARunOfMisses)
     EXPECT_EQ(v[1][0][0], 13.0f);
 }
 
-/// normalizeLevelSet is LevelSetTracker::normalize() with its 19-point stencils read from a
+/// normalizeLevelSet at tolerance 0 is LevelSetTracker::normalize() with its 19-point stencils read from a
 /// dense copy of each leaf and a 3-voxel halo: bitwise the tracker's values, active and
 /// inactive, on a level set whose |grad phi| is far from 1, whose band crosses leaf edges, the
 /// interior's tiles and the background, and has inactive voxels inside its leaves.
@@ -318,7 +318,7 @@ TEST(LeafCachedStencils, NormalizeEqualsLevelSetTrackerBitwise)
         if (n % 7 == 0) it.setValueOff();
     }
     auto b = a->deepCopy();
-    normalizeLevelSet(*a);
+    normalizeLevelSet(*a, int(openvdb::LEVEL_SET_HALF_WIDTH), nullptr, nullptr, 0.0f);
     openvdb::tools::LevelSetTracker<FloatGrid> tracker(*b);
     tracker.normalize();
 

@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <ostream>
 #include <string>
+#include <vector>
 
 using namespace spindrift;
 using spindrift::test::maxFaceSpeed;
@@ -237,3 +238,114 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Wall{0.285, 0.305, 3}, Wall{0.2863, 0.3037, 6}, Wall{0.28, 0.32, 6},
                       Wall{0.2763, 0.3137, 3}, Wall{0.27, 0.33, 3}, Wall{0.27, 0.33, 6}),
     [](const ::testing::TestParamInfo<Wall>& info) { return wallName(info.param); });
+
+namespace {
+
+/// A 0.4 x 0.4 x 0.1 m tank at 2.5 cm with a collider wall two cells thick across it
+/// (x 0.175-0.225 m: both faces on cell faces) and a pool each side to the given levels.
+Scene poolsBesideAWall(double left, double right, bool volumeControl)
+{
+    char text[1024];
+    std::snprintf(text, sizeof text, R"({ "name": "pools",
+        "domain": { "min": [0,0,0], "max": [0.4,0.4,0.1], "voxel_size": 0.025 },
+        "time": { "fps": 24, "frames": %d },
+        "colliders": [ { "type": "box", "min": [0.175,-1,-1], "max": [0.225,1,1] } ],
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.2,%.17g,0.1] },
+                                 { "type": "box", "min": [0.2,0,0], "max": [0.4,%.17g,0.1] } ],
+                    "volume_control": { "enabled": %s } },
+        "spray": { "coupling": "off" } })",
+                  kFrames, left, right, volumeControl ? "true" : "false");
+    return parseScene(text, "/");
+}
+
+} // namespace
+
+// Reinitialisation moved the surface with its band's outer rows every substep (levelset/
+// Normalize.h): beside a wall, where the shapes' own distance is off, that seeded a slosh it
+// then fed. Pools at 0.25 m (a row of faces) grew to 1.6e-3 m/s in 10 s, and pools at 0.1 and
+// 0.25 m across the wall to 1.0e-3 m/s; both now stay at round-off (7e-15 m/s).
+TEST(StillPoolsBesideAWall, OnARowOfFacesStayBelowATenthOfAMillimetreASecond)
+{
+    Simulation sim(poolsBesideAWall(0.25, 0.25, false));
+    const auto [worst, at] = worstSpeed(sim, kFrames);
+    std::printf("pools at 0.25 m beside a wall on cell faces: max |u| %.2e m/s (at %.2f s)\n", worst, at);
+    EXPECT_LT(worst, kStill) << "at " << at << " s";
+}
+
+TEST(StillPoolsBesideAWall, AtDifferentLevelsStayBelowATenthOfAMillimetreASecond)
+{
+    Simulation sim(poolsBesideAWall(0.1, 0.25, true));
+    const auto [worst, at] = worstSpeed(sim, kFrames);
+    std::printf("pools at 0.1 and 0.25 m across a two-cell wall: max |u| %.2e m/s (at %.2f s)\n", worst, at);
+    EXPECT_LT(worst, kStill) << "at " << at << " s";
+}
+
+namespace {
+
+/// Kinetic energy of the liquid's faces plus the potential energy of its columns' heights
+/// about their mean, per unit density (J / (kg/m^3)).
+double sloshEnergy(const SimState& s)
+{
+    const double dx = s.voxelSize();
+    auto phi = s.surface->getConstAccessor();
+    double kinetic = 0;
+    for (auto it = s.velocity->cbeginValueOn(); it; ++it) {
+        const openvdb::Coord c = it.getCoord();
+        for (int a = 0; a < 3; ++a) {
+            openvdb::Coord lo = c;
+            lo[a] -= 1;
+            if (!s.cellBox().isInside(c) && !s.cellBox().isInside(lo)) continue;
+            if (phi.getValue(c) + phi.getValue(lo) < 0) kinetic += 0.5 * (*it)[a] * (*it)[a] * dx * dx * dx;
+        }
+    }
+    std::vector<double> heights;
+    double mean = 0;
+    for (int i = 0; i < s.cells.x(); ++i)
+        for (int k = 0; k < s.cells.z(); ++k) {
+            double y = 0;
+            for (int j = 0; j + 1 < s.cells.y(); ++j) {
+                const float a = phi.getValue(openvdb::Coord(i, j, k)), b = phi.getValue(openvdb::Coord(i, j + 1, k));
+                if (a < 0 && b >= 0) {
+                    y = (j + 0.5 + a / (a - b)) * dx;
+                    break;
+                }
+            }
+            heights.push_back(y);
+            mean += y;
+        }
+    mean /= double(heights.size());
+    double potential = 0;
+    for (double y : heights) potential += 0.5 * 9.81 * (y - mean) * (y - mean) * dx * dx;
+    return kinetic + potential;
+}
+
+} // namespace
+
+// Inviscid, a slosh keeps its energy (it swings between kinetic and potential, and the sum
+// measured on the grid by +-20 % about its mean). A 0.5 mm step between two halves of a
+// closed tank's water sets it going; before reinitialisation left distance voxels alone, the
+// mean over the last 3 s was 2.1x that of the first 3 s, now 0.93x.
+TEST(StillPoolsBesideAWall, AClosedTanksSloshKeepsItsEnergy)
+{
+    char text[1024];
+    std::snprintf(text, sizeof text, R"({ "name": "slosh",
+        "domain": { "min": [0,0,0], "max": [0.4,0.4,0.1], "voxel_size": 0.025 },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.2,0.2505,0.1] },
+                                 { "type": "box", "min": [0.2,0,0], "max": [0.4,0.25,0.1] } ],
+                    "volume_control": { "enabled": false } },
+        "spray": { "coupling": "off" } })", kFrames);
+    Simulation sim(parseScene(text, "/"));
+    double first = 0, last = 0;
+    int n = 0;
+    for (int f = 1; f <= kFrames; ++f) {
+        sim.advanceFrame();
+        if (f % 4) continue;
+        const double e = sloshEnergy(sim.state());
+        if (f <= 72) first += e, ++n;
+        if (f > kFrames - 72) last += e;
+    }
+    std::printf("slosh energy, mean of the last 3 s over the first 3 s: %.2f\n", last / first);
+    EXPECT_GT(last / first, 0.7);
+    EXPECT_LT(last / first, 1.3);
+}

@@ -8,6 +8,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <cmath>
 #include <optional>
 #include <vector>
 
@@ -45,7 +46,7 @@ private:
 } // namespace
 
 void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region,
-                       const BoolTree* held)
+                       const BoolTree* held, float tolerance)
 {
     using LeafT = FloatTree::LeafNodeType;
     constexpr int kReach = 3; // WENO5's one-sided stencils
@@ -77,6 +78,11 @@ void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region,
                     const float normSqGradPhi =
                         math::ISGradientNormSqrd<math::HJWENO5_BIAS>::result(stencil);
                     const float phi0 = stencil.getValue();
+                    if (tolerance > 0 &&
+                        std::abs(math::Sqrt(normSqGradPhi) * invDx - 1.0f) < tolerance) {
+                        out[it.pos()] = phi0;
+                        continue;
+                    }
                     float v = phi0 / (math::Sqrt(math::Pow2(phi0) + normSqGradPhi) +
                                       math::Tolerance<float>::value());
                     v = phi0 - dt * v * (math::Sqrt(normSqGradPhi) * invDx - 1.0f);
