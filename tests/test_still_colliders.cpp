@@ -349,3 +349,25 @@ TEST(StillPoolsBesideAWall, AClosedTanksSloshKeepsItsEnergy)
     EXPECT_GT(last / first, 0.7);
     EXPECT_LT(last / first, 1.3);
 }
+
+// A wall 1.5 cells thick standing on the floor between pools at 0.25 and 0.21 m (rows of cell
+// centres), volume control on. The wall ended at the floor with a face along it, and the
+// liquid's field in its bottom cells read the ghost row under the floor (the shapes' air at
+// the start, a copy of the last cell after the first advection): the measure changed by
+// 0.04 % in the first step and volume control answered at 1.9e-3 m/s. With that mended, the
+// normalisation's stencils still read the other pool's field through the wall, and the pools
+// grew to 2.2e-2 m/s in 10 s; read from this side only, 3e-6 m/s.
+TEST(StillPoolsBesideAWall, AcrossAWallOnTheFloorAtTwoLevelsStayBelowATenthOfAMillimetreASecond)
+{
+    Simulation sim(parseScene(R"({ "name": "pools",
+        "domain": { "min": [0,0,0], "max": [0.6,0.5,0.2], "voxel_size": 0.02,
+                    "boundary": { "y+": "open" } },
+        "time": { "fps": 24, "frames": 240 },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.287,0.25,0.2] },
+                                 { "type": "box", "min": [0.317,0,0], "max": [0.6,0.21,0.2] } ] },
+        "colliders": [ { "type": "box", "min": [0.287,0,-0.1], "max": [0.317,0.42,0.3] } ],
+        "spray": { "coupling": "off" } })", "/"));
+    const auto [worst, at] = worstSpeed(sim, kFrames);
+    std::printf("pools at 0.25 and 0.21 m across a 1.5-cell wall on the floor: max |u| %.2e m/s (at %.2f s)\n", worst, at);
+    EXPECT_LT(worst, kStill) << "at " << at << " s";
+}

@@ -17,6 +17,8 @@
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include <tbb/parallel_for.h>
+
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -47,6 +49,45 @@ Vec3d RigidPose::applyInverse(const Vec3d& x) const
 }
 
 namespace {
+
+/// Beyond the domain's walls the colliders copy their last cell (the ghost-cell rule the level
+/// set follows there, LevelSetAdvect.h): a collider standing on the floor continues through it,
+/// as a liquid box reaching a wall does. Ended at the wall, it had a face along the floor with
+/// the outside below it, and the liquid's field continued into its bottom cells read the ghost
+/// row under the floor: the initial state's ghosts (the shapes' air) and the advection's (a copy
+/// of the last cell) gave two continuations, and a 1.5-cell wall on the floor between pools at
+/// two levels changed the measured volume by 0.04 % in the first step, which volume control
+/// answered at 1.9e-3 m/s.
+void continueThroughWalls(FloatTree& tree, const CoordBBox& domain, const DomainSpec& d)
+{
+    bool wall[6];
+    for (int i = 0; i < 6; ++i) wall[i] = d.boundary[i] == BoundaryType::Wall;
+    std::vector<FloatTree::LeafNodeType*> straddling;
+    for (auto leaf = tree.beginLeaf(); leaf; ++leaf)
+        if (!domain.isInside(leaf->getNodeBoundingBox())) straddling.push_back(&*leaf);
+    // Each ghost reads a cell inside the domain, which no leaf here changes.
+    tbb::parallel_for(size_t(0), straddling.size(), [&](size_t n) {
+        FloatTree::LeafNodeType& leaf = *straddling[n];
+        tree::ValueAccessor<const FloatTree> acc(tree);
+        for (auto it = leaf.beginValueAll(); it; ++it) {
+            const Coord c = it.getCoord();
+            if (domain.isInside(c)) continue;
+            Coord in = c;
+            bool open = false;
+            for (int a = 0; a < 3 && !open; ++a) {
+                if (c[a] < domain.min()[a]) {
+                    open = !wall[2 * a];
+                    in[a] = domain.min()[a];
+                } else if (c[a] > domain.max()[a]) {
+                    open = !wall[2 * a + 1];
+                    in[a] = domain.max()[a];
+                }
+            }
+            if (open) continue;
+            it.setValue(acc.getValue(in));
+        }
+    });
+}
 
 Eigen::Quaterniond keyRotation(const std::array<double, 5>& k)
 {
@@ -386,7 +427,8 @@ void extendSurfaceIntoColliders(SimState& s)
     for (int round = 0; round < 6; ++round) {
         BoolTree continued(false);
         extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize(), 0.0, &continued);
-        normalizeLevelSet(*s.surface, int(LEVEL_SET_HALF_WIDTH), &near, &continued);
+        normalizeLevelSet(*s.surface, int(LEVEL_SET_HALF_WIDTH), &near, &continued,
+                          kNormalizeTolerance, &s.collider->tree());
     }
     extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize());
 }
@@ -412,6 +454,7 @@ void ColliderSet::place(SimState& s, double t)
         }
         tools::csgUnion(all->tree(), g->tree());
     }
+    continueThroughWalls(all->tree(), s.cellBox(), mScene.domain);
     all->setName("collider");
     s.collider = all;
     s.colliderVelocity = velocity;

@@ -210,7 +210,7 @@ inline void reinitializeLevelSet(openvdb::FloatGrid& surface,
     openvdb::BoolTree continued(false);
     if (solid) extendIntoSolid(surface.tree(), *solid, surface.voxelSize()[0], 0.0, &continued);
     normalizeLevelSet(surface, int(openvdb::LEVEL_SET_HALF_WIDTH), nullptr,
-                      solid ? &continued : nullptr);
+                      solid ? &continued : nullptr, kNormalizeTolerance, solid);
     openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(surface);
     tracker.prune();
     openvdb::tools::signedFloodFill(surface.tree());

@@ -43,10 +43,71 @@ private:
     std::ptrdiff_t mSx, mSy;
 };
 
+/// The same stencil with the values a voxel beside a collider may not read replaced: past a
+/// solid voxel whose face is the collider's other side (its outward normal points away from the
+/// voxel), or out of the solid again, lies another body's field (a pool behind a thin wall, at
+/// another level). Those samples continue this side's linearly.
+class SidedStencil {
+public:
+    using ValueType = float;
+    SidedStencil(const Block& block, const Coord& c, tree::ValueAccessor<const FloatTree>& solid)
+    {
+        const float* centre = block.at(c);
+        const std::ptrdiff_t stride[3] = {std::ptrdiff_t(block.strideX()),
+                                          std::ptrdiff_t(block.strideY()), 1};
+        mCentre = *centre;
+        for (int a = 0; a < 3; ++a) {
+            bool cut[7] = {};
+            for (int side = -1; side <= 1; side += 2) {
+                bool inSolid = false, blocked = false;
+                for (int k = 1; k <= 3; ++k) {
+                    Coord p = c;
+                    p[a] += side * k;
+                    if (!blocked) {
+                        if (solid.getValue(p) < 0) {
+                            const Vec3d n = math::ISGradient<math::CD_2ND>::result(solid, p);
+                            blocked = !(n[a] * -side > 0); // its face is not towards c
+                            inSolid = true;
+                        } else {
+                            blocked = inSolid; // out of the solid again: the other side
+                        }
+                    }
+                    cut[3 + side * k] = blocked;
+                    mV[a][3 + side * k] = centre[side * k * stride[a]];
+                }
+            }
+            mV[a][3] = mCentre;
+            for (int side = -1; side <= 1; side += 2)
+                for (int k = 1; k <= 3; ++k) {
+                    const int i = 3 + side * k;
+                    if (!cut[i]) continue;
+                    const int prev = i - side, before = prev - side;
+                    const bool line = before >= 0 && before <= 6 && !cut[before];
+                    mV[a][i] = line ? 2 * mV[a][prev] - mV[a][before] : mV[a][prev];
+                    cut[i] = false;
+                }
+        }
+    }
+    template<int I, int J, int K>
+    const float& getValue() const
+    {
+        static_assert((I == 0) + (J == 0) + (K == 0) >= 2, "face-neighbour stencil");
+        if constexpr (I != 0) return mV[0][3 + I];
+        else if constexpr (J != 0) return mV[1][3 + J];
+        else if constexpr (K != 0) return mV[2][3 + K];
+        else return mCentre;
+    }
+    const float& getValue() const { return mCentre; }
+
+private:
+    float mCentre;
+    float mV[3][7];
+};
+
 } // namespace
 
 void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region,
-                       const BoolTree* held, float tolerance)
+                       const BoolTree* held, float tolerance, const FloatTree* solidTree)
 {
     using LeafT = FloatTree::LeafNodeType;
     constexpr int kReach = 3; // WENO5's one-sided stencils
@@ -64,6 +125,10 @@ void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region,
             if (region) inRegion.emplace(*region);
             std::optional<tree::ValueAccessor<const BoolTree>> isHeld;
             if (held) isHeld.emplace(*held);
+            std::optional<tree::ValueAccessor<const FloatTree>> solid;
+            if (solidTree) solid.emplace(*solidTree);
+            // A stencil reaching 3 cells meets a collider only within this distance of one.
+            const float reach = 3.5f * dx;
             for (auto leaf = r.begin(); leaf; ++leaf) {
                 if (inRegion && !inRegion->isValueOn(leaf->origin())) continue;
                 block.load(leaf->origin());
@@ -74,10 +139,17 @@ void normalizeLevelSet(FloatGrid& phi, int iterations, const BoolTree* region,
                         out[it.pos()] = *it;
                         continue;
                     }
-                    const BlockStencil stencil(block, it.getCoord());
-                    const float normSqGradPhi =
-                        math::ISGradientNormSqrd<math::HJWENO5_BIAS>::result(stencil);
-                    const float phi0 = stencil.getValue();
+                    float normSqGradPhi, phi0;
+                    const float d = solid ? solid->getValue(it.getCoord()) : reach;
+                    if (d < reach && d >= 0) {
+                        const SidedStencil stencil(block, it.getCoord(), *solid);
+                        normSqGradPhi = math::ISGradientNormSqrd<math::HJWENO5_BIAS>::result(stencil);
+                        phi0 = stencil.getValue();
+                    } else {
+                        const BlockStencil stencil(block, it.getCoord());
+                        normSqGradPhi = math::ISGradientNormSqrd<math::HJWENO5_BIAS>::result(stencil);
+                        phi0 = stencil.getValue();
+                    }
                     if (tolerance > 0 &&
                         std::abs(math::Sqrt(normSqGradPhi) * invDx - 1.0f) < tolerance) {
                         out[it.pos()] = phi0;

@@ -37,6 +37,7 @@ void normalizeLevelSet(openvdb::FloatGrid& phi,
                        int iterations = int(openvdb::LEVEL_SET_HALF_WIDTH),
                        const openvdb::BoolTree* region = nullptr,
                        const openvdb::BoolTree* held = nullptr,
-                       float tolerance = kNormalizeTolerance);
+                       float tolerance = kNormalizeTolerance,
+                       const openvdb::FloatTree* solid = nullptr);
 
 } // namespace spindrift
