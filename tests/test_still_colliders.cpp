@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace spindrift;
@@ -357,17 +358,29 @@ TEST(StillPoolsBesideAWall, AClosedTanksSloshKeepsItsEnergy)
 // 0.04 % in the first step and volume control answered at 1.9e-3 m/s. With that mended, the
 // normalisation's stencils still read the other pool's field through the wall, and the pools
 // grew to 2.2e-2 m/s in 10 s; read from this side only, 3e-6 m/s.
-TEST(StillPoolsBesideAWall, AcrossAWallOnTheFloorAtTwoLevelsStayBelowATenthOfAMillimetreASecond)
+// At odd fractions (0.2437 and 0.2137 m) the box faces against the wall measured the cells
+// beside it, and settling them dragged the surface cell beside the wall by 0.09 dx: 3.6e-2 m/s
+// in the first frame. Now 4.5e-7 m/s.
+class PoolsAcrossAWallOnTheFloor : public ::testing::TestWithParam<std::pair<double, double>> {};
+
+TEST_P(PoolsAcrossAWallOnTheFloor, AtTwoLevelsStayBelowATenthOfAMillimetreASecond)
 {
-    Simulation sim(parseScene(R"({ "name": "pools",
+    const auto [left, right] = GetParam();
+    char text[1024];
+    std::snprintf(text, sizeof text, R"({ "name": "pools",
         "domain": { "min": [0,0,0], "max": [0.6,0.5,0.2], "voxel_size": 0.02,
                     "boundary": { "y+": "open" } },
-        "time": { "fps": 24, "frames": 240 },
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.287,0.25,0.2] },
-                                 { "type": "box", "min": [0.317,0,0], "max": [0.6,0.21,0.2] } ] },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.287,%.17g,0.2] },
+                                 { "type": "box", "min": [0.317,0,0], "max": [0.6,%.17g,0.2] } ] },
         "colliders": [ { "type": "box", "min": [0.287,0,-0.1], "max": [0.317,0.42,0.3] } ],
-        "spray": { "coupling": "off" } })", "/"));
+        "spray": { "coupling": "off" } })", kFrames, left, right);
+    Simulation sim(parseScene(text, "/"));
     const auto [worst, at] = worstSpeed(sim, kFrames);
-    std::printf("pools at 0.25 and 0.21 m across a 1.5-cell wall on the floor: max |u| %.2e m/s (at %.2f s)\n", worst, at);
+    std::printf("pools at %.4f and %.4f m across a 1.5-cell wall on the floor: max |u| %.2e m/s (at %.2f s)\n",
+                left, right, worst, at);
     EXPECT_LT(worst, kStill) << "at " << at << " s";
 }
+
+INSTANTIATE_TEST_SUITE_P(OnCentresAndAtOddFractions, PoolsAcrossAWallOnTheFloor,
+                         ::testing::Values(std::make_pair(0.25, 0.21), std::make_pair(0.2437, 0.2137)));

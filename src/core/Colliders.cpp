@@ -11,6 +11,7 @@
 #include <spindrift/Assets.h>
 #include <spindrift/Shapes.h>
 
+#include <openvdb/math/Operators.h>
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/Prune.h>
@@ -424,9 +425,36 @@ void extendSurfaceIntoColliders(SimState& s)
                           true, true);
         }
     }
+    // A voxel whose nearest point on the shapes' surface (x - phi grad phi) lies clear of the
+    // colliders holds a true distance to the free surface: the settling keeps it, and only the
+    // voxels that measured to a face against a collider take their values from it. Settled
+    // with the rest, the surface voxel beside such a face moved with its deep neighbour's
+    // correction (0.09 dx beside a 1.5-cell wall between pools at odd fractions, which the
+    // first projection answered at 3.6e-2 m/s).
+    BoolTree exact(false);
+    {
+        tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
+        tree::ValueAccessor<const FloatTree> solid(s.collider->tree());
+        tree::ValueAccessor<const BoolTree> inNear(near);
+        tree::ValueAccessor<BoolTree> mark(exact);
+        const double dx = s.voxelSize(), clear = 0.5 * dx;
+        for (auto leaf = s.surface->tree().cbeginLeaf(); leaf; ++leaf) {
+            if (!inNear.isValueOn(leaf->origin())) continue;
+            for (auto it = leaf->cbeginValueOn(); it; ++it) {
+                const Coord c = it.getCoord();
+                if (solid.getValue(c) < clear || std::abs(*it) >= phi.tree().background()) continue;
+                Vec3d g = math::ISGradient<math::CD_2ND>::result(phi, c);
+                if (!(g.length() > 1e-6)) continue;
+                g.normalize();
+                const Vec3d nearest = c.asVec3d() - (double(*it) / dx) * g;
+                if (tools::BoxSampler::sample(solid, nearest) >= clear) mark.setValueOn(c);
+            }
+        }
+    }
     for (int round = 0; round < 6; ++round) {
         BoolTree continued(false);
         extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize(), 0.0, &continued);
+        continued.topologyUnion(exact);
         normalizeLevelSet(*s.surface, int(LEVEL_SET_HALF_WIDTH), &near, &continued,
                           kNormalizeTolerance, &s.collider->tree());
     }
