@@ -360,7 +360,7 @@ TEST(StillPoolsBesideAWall, AClosedTanksSloshKeepsItsEnergy)
 // grew to 2.2e-2 m/s in 10 s; read from this side only, 3e-6 m/s.
 // At odd fractions (0.2437 and 0.2137 m) the box faces against the wall measured the cells
 // beside it, and settling them dragged the surface cell beside the wall by 0.09 dx: 3.6e-2 m/s
-// in the first frame. Now 4.5e-7 m/s.
+// in the first frame. Now 5e-7 m/s.
 class PoolsAcrossAWallOnTheFloor : public ::testing::TestWithParam<std::pair<double, double>> {};
 
 TEST_P(PoolsAcrossAWallOnTheFloor, AtTwoLevelsStayBelowATenthOfAMillimetreASecond)
