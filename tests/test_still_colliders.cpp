@@ -384,3 +384,31 @@ TEST_P(PoolsAcrossAWallOnTheFloor, AtTwoLevelsStayBelowATenthOfAMillimetreASecon
 
 INSTANTIATE_TEST_SUITE_P(OnCentresAndAtOddFractions, PoolsAcrossAWallOnTheFloor,
                          ::testing::Values(std::make_pair(0.25, 0.21), std::make_pair(0.2437, 0.2137)));
+
+// Pools at odd fractions (0.2437 and 0.2137 m) across a wall three cells thick through the
+// domain's full height, with 3 and 6 cells of extrapolation: the band's width changes nothing
+// (measured 4e-7 m/s with either). Thinner full-height walls at odd fractions still move (the
+// README's "Fixed in this version" says by how much).
+class PoolsAtTwoOddLevelsAcrossAThreeCellWall : public ::testing::TestWithParam<int> {};
+
+TEST_P(PoolsAtTwoOddLevelsAcrossAThreeCellWall, StayBelowATenthOfAMillimetreASecond)
+{
+    char text[1024];
+    std::snprintf(text, sizeof text, R"({ "name": "pools",
+        "domain": { "min": [0,0,0], "max": [0.6,0.5,0.2], "voxel_size": 0.02,
+                    "boundary": { "y+": "open" } },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.27,0.2437,0.2] },
+                                 { "type": "box", "min": [0.33,0,0], "max": [0.6,0.2137,0.2] } ] },
+        "colliders": [ { "type": "box", "min": [0.27,-1,-1], "max": [0.33,1,1] } ],
+        "solver": { "extrapolation_cells": %d },
+        "spray": { "coupling": "off" } })", kFrames, GetParam());
+    Simulation sim(parseScene(text, "/"));
+    const auto [worst, at] = worstSpeed(sim, kFrames);
+    std::printf("pools at 0.2437 and 0.2137 m across a 3-cell wall, extrapolation %d: max |u| %.2e m/s (at %.2f s)\n",
+                GetParam(), worst, at);
+    EXPECT_LT(worst, kStill) << "at " << at << " s";
+}
+
+INSTANTIATE_TEST_SUITE_P(ExtrapolationThreeAndSix, PoolsAtTwoOddLevelsAcrossAThreeCellWall,
+                         ::testing::Values(3, 6));
