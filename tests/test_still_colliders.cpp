@@ -2,8 +2,9 @@
 /// Still water beside colliders stays still: a box, a sphere, a mesh with faces at 50 degrees
 /// and a tilted box read from a .vdb asset piercing the surface of a still tank, with its level
 /// on a row of cell centres, on a row of faces or at an odd fraction, volume control on (the
-/// default) and off; and two pools at one level across collider walls one to three cells thick
-/// and at odd fractions, with 3 and 6 cells of extrapolation; 10 s each. Nothing moves in these
+/// default) and off; and two pools, at one level and at two odd-fraction levels, across
+/// collider walls 0.87 to three cells thick with faces on centres, on faces and at odd
+/// fractions, with 3 to 6 cells of extrapolation; 10 s each. Nothing moves in these
 /// scenes, so any velocity is the solver's own. Before the liquid's field was continued into
 /// colliders from its neighbours (core/SolidExtension.cpp), the slanted faces and the box at
 /// faces grew 1.6-3x a second to 1e-3..1e-2 m/s, and pools beside a wall ending on a row of cell
@@ -385,30 +386,64 @@ TEST_P(PoolsAcrossAWallOnTheFloor, AtTwoLevelsStayBelowATenthOfAMillimetreASecon
 INSTANTIATE_TEST_SUITE_P(OnCentresAndAtOddFractions, PoolsAcrossAWallOnTheFloor,
                          ::testing::Values(std::make_pair(0.25, 0.21), std::make_pair(0.2437, 0.2137)));
 
-// Pools at odd fractions (0.2437 and 0.2137 m) across a wall three cells thick through the
-// domain's full height, with 3 and 6 cells of extrapolation: the band's width changes nothing
-// (measured 4e-7 m/s with either). Thinner full-height walls at odd fractions still move (the
-// README's "Fixed in this version" says by how much).
-class PoolsAtTwoOddLevelsAcrossAThreeCellWall : public ::testing::TestWithParam<int> {};
+// Pools at odd fractions across walls through the domain's full height, 0.87 to 3 cells thick
+// and with faces at odd fractions, with 3 to 6 cells of extrapolation: the band's width changes
+// nothing. Before the free surface's crossings beside the walls were placed from the shapes
+// themselves (core/Colliders.cpp), walls under three cells thick sloshed at 0.01-0.4 m/s; now
+// they stay below 1e-6 m/s.
+namespace {
 
-TEST_P(PoolsAtTwoOddLevelsAcrossAThreeCellWall, StayBelowATenthOfAMillimetreASecond)
+struct OddPools {
+    double wallMin, wallMax; // the wall's x extent (m)
+    double left, right;      // the pools' levels (m)
+    int extrapolation;
+};
+
+std::string oddPoolsName(const OddPools& p)
 {
+    char text[128];
+    std::snprintf(text, sizeof text, "wall%04d_%04d_levels%04d_%04d_extrapolation%d",
+                  int(std::lround(p.wallMin * 1e4)), int(std::lround(p.wallMax * 1e4)),
+                  int(std::lround(p.left * 1e4)), int(std::lround(p.right * 1e4)),
+                  p.extrapolation);
+    return text;
+}
+
+class PoolsAtOddLevelsAcrossAWall : public ::testing::TestWithParam<OddPools> {};
+
+} // namespace
+
+TEST_P(PoolsAtOddLevelsAcrossAWall, StayBelowATenthOfAMillimetreASecondForTenSeconds)
+{
+    const OddPools p = GetParam();
     char text[1024];
     std::snprintf(text, sizeof text, R"({ "name": "pools",
         "domain": { "min": [0,0,0], "max": [0.6,0.5,0.2], "voxel_size": 0.02,
                     "boundary": { "y+": "open" } },
         "time": { "fps": 24, "frames": %d },
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.27,0.2437,0.2] },
-                                 { "type": "box", "min": [0.33,0,0], "max": [0.6,0.2137,0.2] } ] },
-        "colliders": [ { "type": "box", "min": [0.27,-1,-1], "max": [0.33,1,1] } ],
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [%.17g,%.17g,0.2] },
+                                 { "type": "box", "min": [%.17g,0,0], "max": [0.6,%.17g,0.2] } ] },
+        "colliders": [ { "type": "box", "min": [%.17g,-1,-1], "max": [%.17g,1,1] } ],
         "solver": { "extrapolation_cells": %d },
-        "spray": { "coupling": "off" } })", kFrames, GetParam());
+        "spray": { "coupling": "off" } })",
+                  kFrames, p.wallMin, p.left, p.wallMax, p.right, p.wallMin, p.wallMax,
+                  p.extrapolation);
     Simulation sim(parseScene(text, "/"));
     const auto [worst, at] = worstSpeed(sim, kFrames);
-    std::printf("pools at 0.2437 and 0.2137 m across a 3-cell wall, extrapolation %d: max |u| %.2e m/s (at %.2f s)\n",
-                GetParam(), worst, at);
-    EXPECT_LT(worst, kStill) << "at " << at << " s";
+    std::printf("%s: max |u| %.2e m/s (at %.2f s)\n", oddPoolsName(p).c_str(), worst, at);
+    EXPECT_LT(worst, kStill) << oddPoolsName(p) << " at " << at << " s";
 }
 
-INSTANTIATE_TEST_SUITE_P(ExtrapolationThreeAndSix, PoolsAtTwoOddLevelsAcrossAThreeCellWall,
-                         ::testing::Values(3, 6));
+// Walls 0.87 cells (faces at odd fractions), one cell (faces at quarter points), 1.87 cells,
+// two cells (faces on cell faces) and three (faces on rows of cell centres); levels 0.2437 and
+// 0.2137 m (odd fractions), and one pair at one odd level.
+INSTANTIATE_TEST_SUITE_P(
+    ThinToThreeCells, PoolsAtOddLevelsAcrossAWall,
+    ::testing::Values(OddPools{0.2863, 0.3037, 0.2437, 0.2137, 6},
+                      OddPools{0.285, 0.305, 0.2437, 0.2137, 3},
+                      OddPools{0.285, 0.305, 0.2437, 0.2437, 6},
+                      OddPools{0.2763, 0.3137, 0.2437, 0.2137, 3},
+                      OddPools{0.28, 0.32, 0.2437, 0.2137, 6},
+                      OddPools{0.27, 0.33, 0.2437, 0.2137, 3},
+                      OddPools{0.27, 0.33, 0.2437, 0.2137, 6}),
+    [](const ::testing::TestParamInfo<OddPools>& info) { return oddPoolsName(info.param); });

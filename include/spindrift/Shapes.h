@@ -22,6 +22,14 @@ openvdb::FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes,
                                       const openvdb::math::Transform& xform, float halfWidth,
                                       const openvdb::BBoxd* clip = nullptr);
 
+/// The signed distance (m) at a world point of the union of @a shapes, optionally clipped to
+/// @a clip: exact for boxes, spheres and oceans, the shape's level set sampled trilinearly for
+/// VDB and mesh assets. Where a crossing's place matters finer than the voxels' values give it.
+std::function<double(const openvdb::Vec3d&)> unionDistance(const std::vector<ShapeSpec>& shapes,
+                                                           const openvdb::math::Transform& xform,
+                                                           float halfWidth,
+                                                           const openvdb::BBoxd* clip = nullptr);
+
 /// Narrow-band level set of an analytic signed distance @a sdf (world -> m) whose surface lies
 /// within @a bounds, rasterised block by block as shapeToLevelSet does.
 openvdb::FloatGrid::Ptr levelSetFromSdf(const std::function<double(const openvdb::Vec3d&)>& sdf,

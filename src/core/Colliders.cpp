@@ -398,7 +398,75 @@ void placeColliders(const Scene& scene, SimState& s, double t)
     ColliderSet(scene, *s.xform).place(s, t);
 }
 
-void extendSurfaceIntoColliders(SimState& s)
+namespace {
+
+/// The voxels beside a crossing of the free surface (a sign change to a neighbour outside the
+/// colliders) that @a exact does not hold take the distance those crossings give and join
+/// @a exact: 1 / sqrt(sum over axes of 1 / d_a^2), with d_a the nearer crossing on axis a as a
+/// fraction of a cell (fast sweeping's seed, exact for a plane). The crossing's place comes from
+/// the shapes themselves (@a liquid): beside a face that ends on a collider the voxels measure
+/// to that face, and the crossing between two of them was off by up to 0.1 dx (the column
+/// beside a wall between pools at odd fractions then sloshed at 0.02-0.4 m/s).
+void holdFreeSurfaceCrossings(FloatGrid& phi, const FloatTree& solidTree, const BoolTree& near,
+                              BoolTree& exact, double onFace,
+                              const std::function<double(const Vec3d&)>& liquid)
+{
+    std::vector<std::pair<Coord, float>> seeds;
+    {
+        tree::ValueAccessor<const FloatTree> value(phi.tree());
+        tree::ValueAccessor<const FloatTree> solid(solidTree);
+        tree::ValueAccessor<const BoolTree> inNear(near), held(exact);
+        const math::Transform& xform = phi.transform();
+        const double dx = phi.voxelSize()[0];
+        const float band = phi.background();
+        const auto outside = [&](const Coord& c) { return solid.getValue(c) >= float(onFace); };
+        for (auto leaf = phi.tree().cbeginLeaf(); leaf; ++leaf) {
+            if (!inNear.isValueOn(leaf->origin())) continue;
+            for (auto it = leaf->cbeginValueOn(); it; ++it) {
+                const Coord c = it.getCoord();
+                const float v = *it;
+                if (held.isValueOn(c) || !outside(c) || std::abs(v) >= band) continue;
+                const Vec3d from = xform.indexToWorld(c);
+                const bool inside = v < 0;  // the voxel's side, as the grid says
+                double inverse = 0;
+                for (int a = 0; a < 3; ++a) {
+                    double nearest = 2;  // the nearer crossing on this axis, as a fraction
+                    for (int side = -1; side <= 1; side += 2) {
+                        Coord n = c;
+                        n[a] += side;
+                        if (!value.isValueOn(n) || !outside(n) || (value.getValue(n) < 0) == (v < 0))
+                            continue;
+                        Vec3d step(0.0);
+                        step[a] = side * dx;
+                        double lo = 0, hi = 1; // the grid's sides at the ends: a shape's
+                                                // surface through a voxel centre is +-0 there
+                        for (int i = 0; i < 24; ++i) {  // bisection: 6e-8 of a cell
+                            const double mid = 0.5 * (lo + hi);
+                            ((liquid(from + mid * step) < 0) == inside ? lo : hi) = mid;
+                        }
+                        nearest = std::min(nearest, 0.5 * (lo + hi));
+                    }
+                    if (nearest <= 1) inverse += 1.0 / std::max(nearest * nearest, 1e-12);
+                }
+                if (inverse == 0) continue;
+                const float seed = float((inside ? -dx : dx) / std::sqrt(inverse));
+                // A value that already places the crossing within 1e-4 dx is the shapes' own
+                // distance to it: kept as it is, not moved by the bisection's round-off.
+                seeds.emplace_back(c, std::abs(seed - v) < 1e-4f * float(dx) ? v : seed);
+            }
+        }
+    }
+    tree::ValueAccessor<FloatTree> value(phi.tree());
+    tree::ValueAccessor<BoolTree> held(exact);
+    for (const auto& [c, v] : seeds) {
+        value.setValueOn(c, v);
+        held.setValueOn(c);
+    }
+}
+
+} // namespace
+
+void extendSurfaceIntoColliders(SimState& s, const std::function<double(const Vec3d&)>& liquid)
 {
     // Cells centred on a collider's face count as inside it: a liquid shape that ends on the
     // face (a box up to a wall through a column of cell centres) gives them phi = 0, a column
@@ -451,6 +519,8 @@ void extendSurfaceIntoColliders(SimState& s)
             }
         }
     }
+    holdFreeSurfaceCrossings(*s.surface, s.collider->tree(), near, exact, 1e-3 * s.voxelSize(),
+                             liquid);
     for (int round = 0; round < 6; ++round) {
         BoolTree continued(false);
         extendIntoSolid(s.surface->tree(), s.collider->tree(), s.voxelSize(), 0.0, &continued);

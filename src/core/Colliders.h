@@ -9,6 +9,7 @@
 #include <spindrift/SimState.h>
 
 #include <array>
+#include <functional>
 #include <map>
 #include <memory>
 #include <vector>
@@ -51,7 +52,10 @@ void placeColliders(const Scene& scene, SimState& s, double t);
 /// (core/SolidExtension.h), as every advection step does: the initial shapes' own distance
 /// says air in a wall that liquid touches, and the first step's change of it reads as a change
 /// of volume that volume control would chase (a still pool by a collider wall kicked to 9 mm/s).
-void extendSurfaceIntoColliders(SimState& s);
+/// @a liquid is the shapes' signed distance at a point (unionDistance), which places the free
+/// surface's crossings beside the colliders.
+void extendSurfaceIntoColliders(SimState& s,
+                                const std::function<double(const openvdb::Vec3d&)>& liquid);
 
 class ColliderSet {
 public:

@@ -7,6 +7,7 @@
 #include "core/SparseClip.h"
 
 #include <openvdb/tools/Composite.h>
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
@@ -15,6 +16,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
 
 namespace spindrift {
 
@@ -93,45 +97,79 @@ FloatGrid::Ptr levelSetFromSdf(const std::function<double(const Vec3d&)>& sdf,
     return rasterizeSdf(sdf, bounds, xform, halfWidth);
 }
 
-FloatGrid::Ptr shapeToLevelSet(const ShapeSpec& shape, const math::Transform& xform,
-                               float halfWidth)
+namespace {
+
+/// The analytic shapes' signed distance (m), with the bounds their surface lies in; empty for
+/// the shapes read from assets.
+std::function<double(const Vec3d&)> analyticDistance(const ShapeSpec& shape, BBoxd* bounds)
 {
     switch (shape.type) {
     case ShapeSpec::Type::Box: {
         const BBoxd box(Vec3d(shape.min[0], shape.min[1], shape.min[2]),
                         Vec3d(shape.max[0], shape.max[1], shape.max[2]));
-        return rasterizeSdf([&](const Vec3d& p) { return boxSignedDistance(p, box); }, box,
-                            xform, halfWidth);
+        if (bounds) *bounds = box;
+        return [box](const Vec3d& p) { return boxSignedDistance(p, box); };
     }
     case ShapeSpec::Type::Sphere: {
         const Vec3d c(shape.center[0], shape.center[1], shape.center[2]);
         const double r = shape.radius;
-        return rasterizeSdf([&](const Vec3d& p) { return (p - c).length() - r; },
-                            BBoxd(c - Vec3d(r), c + Vec3d(r)), xform, halfWidth);
+        if (bounds) *bounds = BBoxd(c - Vec3d(r), c + Vec3d(r));
+        return [c, r](const Vec3d& p) { return (p - c).length() - r; };
     }
-    case ShapeSpec::Type::Vdb: {
-        if (!shape.isSequence()) return loadLevelSetAsset(shape, xform, halfWidth);
-        ShapeSpec first = shape; // a sequence's shape at t = 0
-        first.file = shape.sequenceFile(shape.startFrame);
-        return loadLevelSetAsset(first, xform, halfWidth);
-    }
-    case ShapeSpec::Type::Mesh: return loadMeshLevelSet(shape, xform, halfWidth);
     case ShapeSpec::Type::Ocean: {
         // The sea surface, cut by the box the parser gave it (domain, extended through walls);
         // the box's top lies far above the waves so only the surface bounds the sea from above.
-        const OceanField sea(shape.ocean);
-        const double top = shape.ocean.level + sea.maxElevation();
+        auto sea = std::make_shared<const OceanField>(shape.ocean);
+        const double top = shape.ocean.level + sea->maxElevation();
         const BBoxd box(Vec3d(shape.min[0], shape.min[1], shape.min[2]),
                         Vec3d(shape.max[0], top + 1.0, shape.max[2]));
-        const BBoxd bounds(box.min(), Vec3d(box.max()[0], top, box.max()[2]));
-        return rasterizeSdf(
-            [&](const Vec3d& p) {
-                return std::max(sea.surfaceDistance({p[0], p[1], p[2]}), boxSignedDistance(p, box));
-            },
-            bounds, xform, halfWidth);
+        if (bounds) *bounds = BBoxd(box.min(), Vec3d(box.max()[0], top, box.max()[2]));
+        return [sea, box](const Vec3d& p) {
+            return std::max(sea->surfaceDistance({p[0], p[1], p[2]}), boxSignedDistance(p, box));
+        };
     }
+    case ShapeSpec::Type::Vdb:
+    case ShapeSpec::Type::Mesh: break;
     }
-    return nullptr;
+    return {};
+}
+
+} // namespace
+
+FloatGrid::Ptr shapeToLevelSet(const ShapeSpec& shape, const math::Transform& xform,
+                               float halfWidth)
+{
+    BBoxd bounds;
+    if (const auto sdf = analyticDistance(shape, &bounds))
+        return rasterizeSdf(sdf, bounds, xform, halfWidth);
+    if (shape.type == ShapeSpec::Type::Mesh) return loadMeshLevelSet(shape, xform, halfWidth);
+    if (!shape.isSequence()) return loadLevelSetAsset(shape, xform, halfWidth);
+    ShapeSpec first = shape; // a sequence's shape at t = 0
+    first.file = shape.sequenceFile(shape.startFrame);
+    return loadLevelSetAsset(first, xform, halfWidth);
+}
+
+std::function<double(const Vec3d&)> unionDistance(const std::vector<ShapeSpec>& shapes,
+                                                  const math::Transform& xform, float halfWidth,
+                                                  const BBoxd* clip)
+{
+    std::vector<std::function<double(const Vec3d&)>> parts;
+    for (const ShapeSpec& shape : shapes) {
+        if (auto sdf = analyticDistance(shape, nullptr)) {
+            parts.push_back(std::move(sdf));
+            continue;
+        }
+        FloatGrid::ConstPtr grid = shapeToLevelSet(shape, xform, halfWidth);
+        parts.push_back([grid](const Vec3d& p) {
+            return double(tools::BoxSampler::sample(grid->tree(), grid->worldToIndex(p)));
+        });
+    }
+    const std::optional<BBoxd> box = clip ? std::optional<BBoxd>(*clip) : std::nullopt;
+    return [parts, box](const Vec3d& p) {
+        double d = std::numeric_limits<double>::max();
+        for (const auto& part : parts) d = std::min(d, part(p));
+        return box ? std::max(d, boxSignedDistance(p, *box)) : d;
+    };
 }
 
 FloatGrid::Ptr unionOfShapes(const std::vector<ShapeSpec>& shapes, const math::Transform& xform,

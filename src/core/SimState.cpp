@@ -167,7 +167,7 @@ SimState makeInitialState(const Scene& scene)
     outsideBeyond(s.surface->tree(), s.cellBox());
     s.surface->setName("surface");
     placeColliders(scene, s, 0.0);
-    extendSurfaceIntoColliders(s);
+    if (s.collider) extendSurfaceIntoColliders(s, unionDistance(liquid, *s.xform, kLevelSetHalfWidth, &clip));
     if (const double exact = exactInitialVolume(scene); exact > 0)
         s.initialVolumeHeld = holdExactVolume(s, exact);
 
