@@ -206,27 +206,35 @@ std::string wallName(const Wall& w)
     return text;
 }
 
+/// Two pools to levels @a left and @a right in a 0.6 x 0.5 x 0.2 m tank at 2 cm (walls, an open
+/// top), each filling its side up to a collider wall at x @a wallMin-@a wallMax through the
+/// tank's full height; defaults otherwise (volume control on).
+Scene poolsAcrossAWall(double wallMin, double wallMax, double left, double right,
+                       int extrapolation)
+{
+    char text[2048];
+    std::snprintf(text, sizeof text, R"({ "name": "pools",
+        "domain": { "min": [0,0,0], "max": [0.6,0.5,0.2], "voxel_size": 0.02,
+                    "boundary": { "y+": "open" } },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [%.17g,%.17g,0.2] },
+                                 { "type": "box", "min": [%.17g,0,0], "max": [0.6,%.17g,0.2] } ] },
+        "colliders": [ { "type": "box", "min": [%.17g,-1,-1], "max": [%.17g,1,1] } ],
+        "solver": { "extrapolation_cells": %d },
+        "spray": { "coupling": "off" } })",
+                  kFrames, wallMin, left, wallMax, right, wallMin, wallMax, extrapolation);
+    return parseScene(text, "/");
+}
+
 class TwoStillPoolsAcrossAWall : public ::testing::TestWithParam<Wall> {};
 
 } // namespace
 
 TEST_P(TwoStillPoolsAcrossAWall, StayBelowATenthOfAMillimetreASecondForTenSeconds)
 {
-    // Two pools to 0.25 m (a row of cell centres) in a 0.6 x 0.5 x 0.2 m tank at 2 cm, each
-    // filling its side up to the wall; defaults otherwise (volume control on).
+    // Both pools to 0.25 m (a row of cell centres).
     const Wall w = GetParam();
-    char text[2048];
-    std::snprintf(text, sizeof text, R"({ "name": "pools",
-        "domain": { "min": [0,0,0], "max": [0.6,0.5,0.2], "voxel_size": 0.02,
-                    "boundary": { "y+": "open" } },
-        "time": { "fps": 24, "frames": %d },
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [%.17g,0.25,0.2] },
-                                 { "type": "box", "min": [%.17g,0,0], "max": [0.6,0.25,0.2] } ] },
-        "colliders": [ { "type": "box", "min": [%.17g,-1,-1], "max": [%.17g,1,1] } ],
-        "solver": { "extrapolation_cells": %d },
-        "spray": { "coupling": "off" } })",
-                  kFrames, w.min, w.max, w.min, w.max, w.extrapolation);
-    Simulation sim(parseScene(text, "/"));
+    Simulation sim(poolsAcrossAWall(w.min, w.max, 0.25, 0.25, w.extrapolation));
     const auto [worst, at] = worstSpeed(sim, kFrames);
     std::printf("%s: max |u| %.2e m/s (at %.2f s)\n", wallName(w).c_str(), worst, at);
     EXPECT_LT(worst, kStill) << wallName(w) << " at " << at << " s";
@@ -416,19 +424,7 @@ class PoolsAtOddLevelsAcrossAWall : public ::testing::TestWithParam<OddPools> {}
 TEST_P(PoolsAtOddLevelsAcrossAWall, StayBelowATenthOfAMillimetreASecondForTenSeconds)
 {
     const OddPools p = GetParam();
-    char text[1024];
-    std::snprintf(text, sizeof text, R"({ "name": "pools",
-        "domain": { "min": [0,0,0], "max": [0.6,0.5,0.2], "voxel_size": 0.02,
-                    "boundary": { "y+": "open" } },
-        "time": { "fps": 24, "frames": %d },
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [%.17g,%.17g,0.2] },
-                                 { "type": "box", "min": [%.17g,0,0], "max": [0.6,%.17g,0.2] } ] },
-        "colliders": [ { "type": "box", "min": [%.17g,-1,-1], "max": [%.17g,1,1] } ],
-        "solver": { "extrapolation_cells": %d },
-        "spray": { "coupling": "off" } })",
-                  kFrames, p.wallMin, p.left, p.wallMax, p.right, p.wallMin, p.wallMax,
-                  p.extrapolation);
-    Simulation sim(parseScene(text, "/"));
+    Simulation sim(poolsAcrossAWall(p.wallMin, p.wallMax, p.left, p.right, p.extrapolation));
     const auto [worst, at] = worstSpeed(sim, kFrames);
     std::printf("%s: max |u| %.2e m/s (at %.2f s)\n", oddPoolsName(p).c_str(), worst, at);
     EXPECT_LT(worst, kStill) << oddPoolsName(p) << " at " << at << " s";
