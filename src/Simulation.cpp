@@ -89,6 +89,8 @@ void Simulation::buildStages()
         if (!mScene.liquid.sources.empty()) mStages.push_back(makeLiquidSourcesStage(mScene));
         if (!mScene.liquid.sinks.empty()) mStages.push_back(makeLiquidSinksStage(mScene));
         if (mState.reservoirTop > 0) mStages.push_back(makeReservoirStage(mScene));
+        if (mScene.liquid.boundaryLayer.enabled())
+            mStages.push_back(makeBoundaryLayerStage(mScene));
         // Friction before the forces: it takes the flow's tangential velocity at the walls, not
         // the gravity the pressure is about to balance (after them, a wetted wall kept a film a
         // cell thick that the unbalanced pressure pushed up: a no-slip dam break gained 17 %).

@@ -202,6 +202,17 @@ struct LiquidSourceSpec {
     double start = 0, end = std::numeric_limits<double>::infinity();
 };
 
+/// Relaxation zones along domain sides (Jacobsen, Fuhrman, Fredsoe 2012, as in waves2Foam):
+/// within `width` of each side in `sides` the level set and the velocity are blended toward the
+/// analytic sea of the ocean in liquid.initial (its waves at the step's end; a sea without waves
+/// absorbs), so waves enter and leave the domain without reflecting.
+struct BoundaryLayerSpec {
+    double width = 0;                    ///< m; 0: no boundary layer
+    std::array<bool, 4> sides{};         ///< x-, x+, z-, z+
+    double timeConstant = 0.01;          ///< s: the blend's e-folding time at the domain side
+    bool enabled() const { return width > 0 && (sides[0] || sides[1] || sides[2] || sides[3]); }
+};
+
 struct LiquidSpec {
     std::vector<ShapeSpec> initial;
     std::vector<LiquidSourceSpec> sources;
@@ -211,6 +222,7 @@ struct LiquidSpec {
     /// water below is a still reservoir (zero velocity, hydrostatic pressure) that the band sees
     /// as its floor. Needs an ocean in `initial`. 0: the whole depth.
     double activeDepth = 0;
+    BoundaryLayerSpec boundaryLayer;
 };
 
 /// Particles for the diffuse SPH solver (Losasso et al. 2008, sections III-IV): a box or

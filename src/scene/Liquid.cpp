@@ -176,6 +176,42 @@ VolumeControlSpec parseVolumeControl(const Json& liquid)
     return v;
 }
 
+constexpr const char* kLayerSideNames[] = {"x-", "x+", "z-", "z+"};
+
+BoundaryLayerSpec parseBoundaryLayer(const Json& liquid)
+{
+    const std::string path = "liquid.boundary_layer";
+    BoundaryLayerSpec b;
+    if (!find(liquid, "boundary_layer")) return b;
+    const Json& j = getObject("liquid", liquid, "boundary_layer", {"width", "sides", "time_constant"});
+    b.width = getNumber(path, j, "width", b.width, kPositive);
+    if (!find(j, "width")) fail(child(path, "width"), "missing (the layer's width, m)");
+    b.timeConstant = getNumber(path, j, "time_constant", b.timeConstant, kPositive);
+    const Json* sides = find(j, "sides");
+    const std::string sp = child(path, "sides");
+    if (!sides) fail(sp, "missing (any of \"x-\", \"x+\", \"z-\", \"z+\")");
+    if (!sides->is_array() || sides->empty())
+        failValue(sp, "a non-empty array of \"x-\", \"x+\", \"z-\", \"z+\"", *sides);
+    for (std::size_t i = 0; i < sides->size(); ++i) {
+        const Json& v = (*sides)[i];
+        int found = -1;
+        for (int k = 0; k < 4; ++k)
+            if (v.is_string() && v.get<std::string>() == kLayerSideNames[k]) found = k;
+        if (found < 0) failValue(element(sp, i), "one of \"x-\", \"x+\", \"z-\", \"z+\"", v);
+        if (b.sides[found]) fail(element(sp, i), "names a side twice");
+        b.sides[found] = true;
+    }
+    return b;
+}
+
+Json boundaryLayerToJson(const BoundaryLayerSpec& b)
+{
+    Json sides = Json::array();
+    for (int k = 0; k < 4; ++k)
+        if (b.sides[k]) sides.push_back(kLayerSideNames[k]);
+    return {{"width", b.width}, {"sides", sides}, {"time_constant", b.timeConstant}};
+}
+
 /// Sources and sinks: shapes active while start <= t < end (sinks take no velocity).
 std::vector<LiquidSourceSpec> parseTimedShapes(const std::string& path, const Json* list,
                                                const fs::path& baseDir, bool withVelocity)
@@ -297,13 +333,15 @@ Json shapesToJson(const std::vector<ShapeSpec>& shapes)
 LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir)
 {
     const Json& liquid = getObject("", root, "liquid",
-                                   {"initial", "sources", "sinks", "volume_control", "active_depth"});
+                                   {"initial", "sources", "sinks", "volume_control", "active_depth",
+                                    "boundary_layer"});
     LiquidSpec l;
     l.initial = parseShapes("liquid.initial", find(liquid, "initial"), baseDir);
     l.sources = parseTimedShapes("liquid.sources", find(liquid, "sources"), baseDir, true);
     l.sinks = parseTimedShapes("liquid.sinks", find(liquid, "sinks"), baseDir, false);
     l.volumeControl = parseVolumeControl(liquid);
     l.activeDepth = getNumber("liquid", liquid, "active_depth", l.activeDepth, kNonNegative);
+    l.boundaryLayer = parseBoundaryLayer(liquid);
     return l;
 }
 
@@ -315,6 +353,24 @@ void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSp
                      [](const ShapeSpec& s) { return s.type == ShapeSpec::Type::Ocean; }))
         fail("liquid.active_depth", "needs an ocean in liquid.initial (the band lies under its "
                                     "still level)");
+    if (liquid.boundaryLayer.enabled()) {
+        const BoundaryLayerSpec& b = liquid.boundaryLayer;
+        if (std::none_of(liquid.initial.begin(), liquid.initial.end(),
+                         [](const ShapeSpec& s) { return s.type == ShapeSpec::Type::Ocean; }))
+            fail("liquid.boundary_layer", "needs an ocean in liquid.initial (the layers relax "
+                                          "toward its sea)");
+        // Layers on opposite sides must leave a working zone between them.
+        for (int axis : {0, 2}) {
+            const int k = axis == 0 ? 0 : 2;
+            const int n = int(b.sides[k]) + int(b.sides[k + 1]);
+            const double extent = domain.max[axis] - domain.min[axis];
+            if (n > 0 && !(n * b.width < extent))
+                fail("liquid.boundary_layer.width",
+                     "leaves no working zone along " + std::string(axis == 0 ? "x" : "z") +
+                         " (the domain is " + formatNumber(extent) + " m; " + std::to_string(n) +
+                         " layer(s) of " + formatNumber(b.width) + " m)");
+        }
+    }
     for (ShapeSpec& s : liquid.initial) {
         if (s.type != ShapeSpec::Type::Ocean) continue;
         OceanSpec& o = s.ocean;
@@ -356,7 +412,7 @@ void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSp
 
 Json liquidToJson(const LiquidSpec& l)
 {
-    return {{"initial", shapesToJson(l.initial)},
+    Json j = {{"initial", shapesToJson(l.initial)},
             {"sources", timedShapesToJson(l.sources, true)},
             {"sinks", timedShapesToJson(l.sinks, false)},
             {"volume_control", {{"enabled", l.volumeControl.enabled},
@@ -364,6 +420,8 @@ Json liquidToJson(const LiquidSpec& l)
                                 {"max_error", l.volumeControl.maxError},
                                 {"warn_error", l.volumeControl.warnError}}},
             {"active_depth", l.activeDepth}};
+    if (l.boundaryLayer.enabled()) j["boundary_layer"] = boundaryLayerToJson(l.boundaryLayer);
+    return j;
 }
 
 PlsSpec parsePls(const Json& root)

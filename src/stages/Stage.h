@@ -51,6 +51,8 @@ std::unique_ptr<Stage> makeLiquidSinksStage(const Scene& scene);
 std::unique_ptr<Stage> makeFoamStage(const Scene& scene);
 /// liquid.active_depth: the still reservoir under the simulated band (stages/Reservoir.cpp).
 std::unique_ptr<Stage> makeReservoirStage(const Scene& scene);
+/// Relaxation toward the analytic sea along the boundary layers' sides (stages/BoundaryLayer.cpp).
+std::unique_ptr<Stage> makeBoundaryLayerStage(const Scene& scene);
 /// Mist: the secondary air simulation and its particles (stages/Mist.cpp, mist/AirSim.cpp).
 std::unique_ptr<Stage> makeMistStage(const Scene& scene);
 

@@ -1,0 +1,179 @@
+// SPDX-License-Identifier: Apache-2.0
+/// @file BoundaryLayer.cpp
+/// @brief `boundaryLayer` (liquid.boundary_layer): relaxation zones that blend the level set
+/// and the velocity toward the analytic sea, so waves enter and leave the domain without
+/// reflecting.
+///
+/// Within `width` of a chosen side, at a point a fraction chi of the way from the layer's inner
+/// edge (chi = 0) to the side (chi = 1), each step moves phi and u the fraction
+/// w(chi) (1 - exp(-dt / time_constant)) of the way to the sea's, with Jacobsen, Fuhrman and
+/// Fredsoe's weight w = (exp(chi^3.5) - 1) / (e - 1) (waves2Foam's): it rises smoothly from the
+/// working zone, so the layer's own edge reflects little, and reaches full strength at the side.
+/// The sea is the ocean in liquid.initial at the step's end: its waves enter from a layer and are
+/// absorbed by one on the far side, and a sea without waves simply absorbs. Runs after the
+/// level set has moved and before the forces; the projection then makes the blend divergence
+/// free. Markers inside a layer are deleted (they would correct phi back toward the simulated
+/// surface), and volume control's target follows what the layers bring in or take out.
+/// The work is the layers' leaves only.
+#include "core/Fields.h"
+#include "core/Ocean.h"
+#include "stages/Stage.h"
+
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+
+namespace spindrift {
+
+using namespace openvdb;
+
+namespace {
+
+const OceanSpec& firstOcean(const Scene& scene)
+{
+    for (const ShapeSpec& s : scene.liquid.initial)
+        if (s.type == ShapeSpec::Type::Ocean) return s.ocean;
+    throw std::logic_error("boundaryLayer: no ocean (the parser requires one)");
+}
+
+class BoundaryLayerStage final : public Stage {
+public:
+    explicit BoundaryLayerStage(const Scene& scene)
+        : mSpec(scene.liquid.boundaryLayer), mSea(firstOcean(scene)),
+          mMin(scene.domain.min), mMax(scene.domain.max)
+    {
+    }
+    const char* name() const override { return "boundaryLayer"; }
+
+    void run(SimState& s, StepContext& ctx) override
+    {
+        const double t = s.time + ctx.dt;
+        const double rate = 1.0 - std::exp(-ctx.dt / mSpec.timeConstant);
+        const CoordBBox region = layerCells(s);
+        const double before = liquidVolumeIn(s, region);
+        relaxLevelSet(s, t, rate);
+        relaxVelocity(s, t, rate);
+        deleteMarkers(s.particles);
+        s.volumeTarget += liquidVolumeIn(s, region) - before;
+    }
+
+private:
+    /// w(chi) at world @a p: 0 outside every layer, rising to 1 at a chosen side.
+    double weight(const Vec3d& p) const
+    {
+        double chi = 0;
+        const double w = mSpec.width;
+        if (mSpec.sides[0]) chi = std::max(chi, 1.0 - (p[0] - mMin[0]) / w);
+        if (mSpec.sides[1]) chi = std::max(chi, 1.0 - (mMax[0] - p[0]) / w);
+        if (mSpec.sides[2]) chi = std::max(chi, 1.0 - (p[2] - mMin[2]) / w);
+        if (mSpec.sides[3]) chi = std::max(chi, 1.0 - (mMax[2] - p[2]) / w);
+        if (chi <= 0) return 0;
+        chi = std::min(chi, 1.0);
+        return (std::exp(std::pow(chi, 3.5)) - 1.0) / (M_E - 1.0);
+    }
+    /// True if leaf box @a box (index) reaches into a layer.
+    bool touches(const SimState& s, const CoordBBox& box) const
+    {
+        const Vec3d lo = s.xform->indexToWorld(box.min().asVec3d() - Vec3d(0.5));
+        const Vec3d hi = s.xform->indexToWorld(box.max().asVec3d() + Vec3d(0.5));
+        const double w = mSpec.width;
+        return (mSpec.sides[0] && lo[0] < mMin[0] + w) || (mSpec.sides[1] && hi[0] > mMax[0] - w) ||
+               (mSpec.sides[2] && lo[2] < mMin[2] + w) || (mSpec.sides[3] && hi[2] > mMax[2] - w);
+    }
+    /// The cells whose measured volume the blend can change: the level set's active voxels in
+    /// the layers' leaves, a cell around (the measure reads its neighbours).
+    CoordBBox layerCells(const SimState& s) const
+    {
+        CoordBBox box;
+        for (auto leaf = s.surface->tree().cbeginLeaf(); leaf; ++leaf) {
+            const CoordBBox b = leaf->getNodeBoundingBox();
+            if (touches(s, b)) leaf->evalActiveBoundingBox(box, true);
+        }
+        if (!box.empty()) box.expand(1);
+        return box;
+    }
+
+    void relaxLevelSet(SimState& s, double t, double rate) const
+    {
+        const float background = s.surface->background();
+        const int top = s.reservoirTop;
+        tree::LeafManager<FloatTree> leaves(s.surface->tree());
+        leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
+            if (!touches(s, leaf.getNodeBoundingBox())) return;
+            std::optional<tree::ValueAccessor<const FloatTree>> solid;
+            if (s.collider) solid.emplace(s.collider->tree());
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const Coord c = it.getCoord();
+                if (c.y() < top || !s.inDomain(c)) continue; // the reservoir keeps its face
+                if (solid && solid->getValue(c) < 0) continue;
+                const Vec3d p = s.xform->indexToWorld(c);
+                const double a = rate * weight(p);
+                if (a <= 0) continue;
+                const double target = std::clamp(mSea.surfaceDistance({p[0], p[1], p[2]}, t),
+                                                  -double(background), double(background));
+                it.setValue(float(*it + a * (target - *it)));
+            }
+        });
+    }
+
+    void relaxVelocity(SimState& s, double t, double rate) const
+    {
+        const int top = s.reservoirTop;
+        tree::LeafManager<Vec3fTree> leaves(s.velocity->tree());
+        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+            if (!touches(s, leaf.getNodeBoundingBox())) return;
+            std::optional<tree::ValueAccessor<const FloatTree>> solid;
+            if (s.collider) solid.emplace(s.collider->tree());
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                const Coord c = it.getCoord();
+                if (c.y() < top || !s.inDomain(c)) continue;
+                if (solid && solid->getValue(c) < 0) continue;
+                Vec3f u = *it;
+                for (int axis = 0; axis < 3; ++axis) {
+                    Vec3d face = c.asVec3d();
+                    face[axis] -= 0.5; // the MAC face on the cell's negative side
+                    const Vec3d p = s.xform->indexToWorld(face);
+                    const double a = rate * weight(p);
+                    if (a <= 0) continue;
+                    const double target = mSea.velocity({p[0], p[1], p[2]}, t)[axis];
+                    u[axis] = float(u[axis] + a * (target - u[axis]));
+                }
+                it.setValue(u);
+            }
+        });
+    }
+
+    void deleteMarkers(ParticleSet& p) const
+    {
+        if (p.empty()) return;
+        std::vector<uint8_t> keep(p.size(), 1);
+        std::atomic<bool> any{false};
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, p.size(), 4096), [&](const auto& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i)
+                if (isMarker(p.kind[i]) && weight(Vec3d(p.position[i])) > 0) {
+                    keep[i] = 0;
+                    any = true;
+                }
+        });
+        if (any) p.compact(keep);
+    }
+
+    BoundaryLayerSpec mSpec;
+    OceanField mSea;
+    Vec3 mMin, mMax;
+};
+
+} // namespace
+
+std::unique_ptr<Stage> makeBoundaryLayerStage(const Scene& scene)
+{
+    return std::make_unique<BoundaryLayerStage>(scene);
+}
+
+} // namespace spindrift

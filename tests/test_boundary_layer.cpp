@@ -1,0 +1,190 @@
+// SPDX-License-Identifier: Apache-2.0
+/// liquid.boundary_layer: relaxation zones toward the analytic sea. A regular wave tank (a layer
+/// generating at x-, one absorbing at x+) against linear theory's incident wave, with the
+/// reflection measured by fitting incident and reflected waves to the working zone; a still sea
+/// with layers on every side over an active depth; and the scene key's errors.
+#include "TestUtil.h"
+
+#include "core/Measures.h"
+
+#include <spindrift/Simulation.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <string>
+#include <vector>
+
+using namespace spindrift;
+using namespace spindrift::test;
+
+namespace {
+
+constexpr double kG = 9.81;
+
+/// kh = 1 at h = 0.3 m, steepness H / L = 1/50, in a tank four wavelengths long (2 cm cells,
+/// 4 cells across), walls on every side but the open top, and layers one wavelength wide.
+struct Tank {
+    double h = 0.3, k = 1 / 0.3, L = 2 * M_PI * 0.3, H = 2 * M_PI * 0.3 / 50, dx = 0.02;
+    double omega() const { return std::sqrt(kG * k * std::tanh(k * h)); }
+    int cells() const { return int(std::lround(4 * L / dx)); }
+    std::string scene(const std::string& sides) const
+    {
+        return R"({ "name": "tank",
+          "domain": { "min": [0,0,0], "max": [)" + std::to_string(cells() * dx) + "," +
+               std::to_string(23 * dx) + "," + std::to_string(4 * dx) + R"(], "voxel_size": )" +
+               std::to_string(dx) + R"(,
+            "boundary": { "y+": "open" } },
+          "time": { "fps": 24, "frames": 192 },
+          "liquid": { "initial": [ { "type": "ocean", "level": )" + std::to_string(h) +
+               R"(, "waves": [ { "type": "linear", "height": )" + std::to_string(H) +
+               R"(, "wavelength": )" + std::to_string(L) + R"( } ] } ],
+            "boundary_layer": { "width": )" + std::to_string(L) + R"(, "sides": [)" + sides +
+               R"(] } } })";
+    }
+};
+
+struct WaveFit {
+    double incident, reflection, meanLevel;
+};
+
+/// Run @a tank's scene and fit the surface in the working zone (x in [L, 3L]) over three wave
+/// periods from 4.2 s, each column's complex amplitude a(x) (its mean removed), to
+/// A_I e^{-ikx} + A_R e^{ikx} by least squares: the incident height 2|A_I|, the reflection
+/// coefficient |A_R| / |A_I| (a multi-gauge form of Mansard and Funke's method) and the mean level.
+WaveFit runAndFit(const Tank& tank, const std::string& sides)
+{
+    Simulation sim(parseScene(tank.scene(sides), "/"));
+    const int first = 101, last = 191; // 91 frames: three periods of 1.262 s at 24 fps
+    const int i0 = int(tank.L / tank.dx), i1 = int(3 * tank.L / tank.dx);
+    std::vector<std::vector<double>> eta;
+    for (int f = 1; f <= last; ++f) {
+        sim.advanceFrame();
+        if (f < first) continue;
+        std::vector<double> row;
+        for (int i = i0; i < i1; ++i) row.push_back(surfaceHeight(sim.state(), i, 2));
+        eta.push_back(row);
+    }
+    using C = std::complex<double>;
+    const double w = tank.omega();
+    const size_t n = eta.size();
+    C s11 = 0, s12 = 0, s22 = 0, b1 = 0, b2 = 0;
+    double level = 0;
+    for (int i = i0; i < i1; ++i) {
+        double mean = 0;
+        for (const auto& row : eta) mean += row[i - i0] / n;
+        level += mean / (i1 - i0);
+        C a = 0;
+        for (size_t j = 0; j < n; ++j)
+            a += (eta[j][i - i0] - mean) * std::exp(C(0, -w * (first + int(j)) / 24.0));
+        a *= 2.0 / double(n);
+        const double x = (i + 0.5) * tank.dx;
+        const C e1 = std::exp(C(0, -tank.k * x)), e2 = std::exp(C(0, tank.k * x));
+        s11 += std::norm(e1);
+        s22 += std::norm(e2);
+        s12 += std::conj(e1) * e2;
+        b1 += std::conj(e1) * a;
+        b2 += std::conj(e2) * a;
+    }
+    const C det = s11 * s22 - std::norm(s12);
+    const C incident = (s22 * b1 - s12 * b2) / det;
+    const C reflected = (s11 * b2 - std::conj(s12) * b1) / det;
+    return {2 * std::abs(incident), std::abs(reflected) / std::abs(incident), level};
+}
+
+} // namespace
+
+TEST(BoundaryLayer, RegularWaveEntersAndLeavesWithAFewPercentReflection)
+{
+    const Tank tank;
+    const WaveFit layers = runAndFit(tank, R"("x-", "x+")");
+    const WaveFit wall = runAndFit(tank, R"("x-")");
+    std::printf("regular wave, kh 1, H/L 1/50, 2 cm: layers at x- and x+: incident H %.4f m "
+                "(target %.4f), reflection %.3f, mean level %+.3f %% of h; generating layer and "
+                "a wall at x+: H %.4f, reflection %.3f\n",
+                layers.incident, tank.H, layers.reflection,
+                100 * (layers.meanLevel - tank.h) / tank.h, wall.incident, wall.reflection);
+    // Linear theory's height, within 5 %; the level held to 0.5 % of the depth.
+    EXPECT_NEAR(layers.incident, tank.H, 0.05 * tank.H);
+    EXPECT_NEAR(layers.meanLevel, tank.h, 0.005 * tank.h);
+    // Measured 3.9 % (the simulated wave's own damping over the working zone meets the layer's
+    // sea); a wall in its place sends back most of the wave.
+    EXPECT_LT(layers.reflection, 0.05);
+    EXPECT_GT(wall.reflection, 0.5);
+}
+
+namespace {
+
+std::string stillSeaWithLayers(double level, double activeDepth)
+{
+    return R"({ "name": "sea",
+      "domain": { "min": [0,0,0], "max": [0.8,1.2,0.6], "voxel_size": 0.025,
+                  "boundary": { "y+": "open" } },
+      "time": { "fps": 24, "frames": 24 },
+      "liquid": { "initial": [ { "type": "ocean", "level": )" + std::to_string(level) +
+           R"( } ], "active_depth": )" + std::to_string(activeDepth) + R"(,
+        "boundary_layer": { "width": 0.2137, "sides": ["x-", "x+", "z-", "z+"] } } })";
+}
+
+} // namespace
+
+TEST(BoundaryLayer, StillSeaWithLayersOnEverySideAndAnActiveDepthStaysStill)
+{
+    const double level = 0.8137, dx = 0.025; // an odd fraction of a cell
+    Simulation sim(parseScene(stillSeaWithLayers(level, 0.15), "/"));
+    double fastest = 0, worstLevel = 0;
+    for (int f = 0; f < 24; ++f) {
+        sim.advanceFrame();
+        const SimState& s = sim.state();
+        auto phi = s.surface->getConstAccessor();
+        for (auto it = s.velocity->cbeginValueOn(); it; ++it)
+            if (s.inDomain(it.getCoord()) && phi.getValue(it.getCoord()) < 0)
+                for (int a = 0; a < 3; ++a)
+                    fastest = std::max(fastest, double(std::abs((*it)[a])));
+    }
+    const SimState& s = sim.state();
+    ASSERT_GT(s.reservoirTop, 0);
+    for (int i = 0; i < s.cells.x(); ++i)
+        worstLevel = std::max(worstLevel, std::abs(surfaceHeight(s, i, 3) - level));
+    std::printf("still sea, layers on four sides, active depth: max |u| %.2e m/s, level error "
+                "%.4f cells\n", fastest, worstLevel / dx);
+    EXPECT_LT(fastest, 1e-4);
+    EXPECT_LT(worstLevel, 0.05 * dx);
+}
+
+TEST(BoundaryLayerScene, BadLayersAreRefusedNamingTheField)
+{
+    auto error = [](const std::string& text) {
+        try {
+            parseScene(text, "/");
+        } catch (const SceneError& e) {
+            return std::string(e.what());
+        }
+        return std::string("accepted");
+    };
+    const std::string base = R"({ "domain": { "min": [0,0,0], "max": [2,1,0.4], "voxel_size": 0.05 },
+        "liquid": { "initial": [ { "type": "ocean", "level": 0.5 } ], "boundary_layer": )";
+    auto has = [&](const std::string& layer, const std::string& what) {
+        const std::string e = error(base + layer + " } }");
+        EXPECT_NE(e.find(what), std::string::npos) << e;
+    };
+    has(R"({ "sides": ["x-"] })", "liquid.boundary_layer.width");
+    has(R"({ "width": -1, "sides": ["x-"] })", "liquid.boundary_layer.width");
+    has(R"({ "width": 0.5 })", "liquid.boundary_layer.sides");
+    has(R"({ "width": 0.5, "sides": [] })", "liquid.boundary_layer.sides");
+    has(R"({ "width": 0.5, "sides": ["y+"] })", "liquid.boundary_layer.sides[0]");
+    has(R"({ "width": 0.5, "sides": ["x-", "x-"] })", "liquid.boundary_layer.sides[1]");
+    has(R"({ "width": 0.5, "sides": ["x-"], "time_constant": 0 })",
+        "liquid.boundary_layer.time_constant");
+    has(R"({ "width": 0.5, "sides": ["x-"], "speed": 1 })", "speed");
+    // Two layers across the 0.4 m of z leave no working zone.
+    has(R"({ "width": 0.2, "sides": ["z-", "z+"] })", "liquid.boundary_layer.width");
+    EXPECT_NE(error(R"({ "domain": { "min": [0,0,0], "max": [2,1,0.4], "voxel_size": 0.05 },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [1,0.5,0.4] } ],
+        "boundary_layer": { "width": 0.5, "sides": ["x-"] } } })")
+                  .find("liquid.boundary_layer: needs an ocean"),
+              std::string::npos);
+    EXPECT_EQ(error(base + R"({ "width": 0.3, "sides": ["x-", "z+"], "time_constant": 0.05 } } })"),
+              "accepted");
+}
