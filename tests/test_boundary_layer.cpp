@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 /// liquid.boundary_layer: relaxation zones toward the analytic sea. A regular wave tank (a layer
-/// generating at x-, one absorbing at x+) against linear theory's incident wave, with the
+/// generating at x-, one absorbing at x+; 1.5 and 1 wavelengths wide, and a wall at x+) against
+/// linear theory's incident wave, with the
 /// reflection measured by fitting incident and reflected waves to the working zone; a still sea
 /// with layers on every side over an active depth; and the scene key's errors.
 #include "TestUtil.h"
@@ -23,12 +24,15 @@ namespace {
 
 constexpr double kG = 9.81;
 
-/// kh = 1 at h = 0.3 m, steepness H / L = 1/50, in a tank four wavelengths long (2 cm cells,
-/// 4 cells across), walls on every side but the open top, and layers one wavelength wide.
+/// kh = 1 at h = 0.3 m, steepness H / L = 1/50 (2 cm cells, 4 cells across), walls on every side
+/// but the open top: layers @a layer wavelengths wide at the ends of a working zone two
+/// wavelengths long.
 struct Tank {
+    explicit Tank(double layerWavelengths) : layer(layerWavelengths) {}
+    double layer;
     double h = 0.3, k = 1 / 0.3, L = 2 * M_PI * 0.3, H = 2 * M_PI * 0.3 / 50, dx = 0.02;
     double omega() const { return std::sqrt(kG * k * std::tanh(k * h)); }
-    int cells() const { return int(std::lround(4 * L / dx)); }
+    int cells() const { return int(std::lround((2 * layer + 2) * L / dx)); }
     std::string scene(const std::string& sides) const
     {
         return R"({ "name": "tank",
@@ -40,7 +44,7 @@ struct Tank {
           "liquid": { "initial": [ { "type": "ocean", "level": )" + std::to_string(h) +
                R"(, "waves": [ { "type": "linear", "height": )" + std::to_string(H) +
                R"(, "wavelength": )" + std::to_string(L) + R"( } ] } ],
-            "boundary_layer": { "width": )" + std::to_string(L) + R"(, "sides": [)" + sides +
+            "boundary_layer": { "width": )" + std::to_string(layer * L) + R"(, "sides": [)" + sides +
                R"(] } } })";
     }
 };
@@ -49,7 +53,7 @@ struct WaveFit {
     double incident, reflection, meanLevel;
 };
 
-/// Run @a tank's scene and fit the surface in the working zone (x in [L, 3L]) over three wave
+/// Run @a tank's scene and fit the surface in the working zone (between the layers) over three wave
 /// periods from 4.2 s, each column's complex amplitude a(x) (its mean removed), to
 /// A_I e^{-ikx} + A_R e^{ikx} by least squares: the incident height 2|A_I|, the reflection
 /// coefficient |A_R| / |A_I| (a multi-gauge form of Mansard and Funke's method) and the mean level.
@@ -57,7 +61,7 @@ WaveFit runAndFit(const Tank& tank, const std::string& sides)
 {
     Simulation sim(parseScene(tank.scene(sides), "/"));
     const int first = 101, last = 191; // 91 frames: three periods of 1.262 s at 24 fps
-    const int i0 = int(tank.L / tank.dx), i1 = int(3 * tank.L / tank.dx);
+    const int i0 = int(tank.layer * tank.L / tank.dx), i1 = int((tank.layer + 2) * tank.L / tank.dx);
     std::vector<std::vector<double>> eta;
     for (int f = 1; f <= last; ++f) {
         sim.advanceFrame();
@@ -95,22 +99,24 @@ WaveFit runAndFit(const Tank& tank, const std::string& sides)
 
 } // namespace
 
-TEST(BoundaryLayer, RegularWaveEntersAndLeavesWithAFewPercentReflection)
+TEST(BoundaryLayer, RegularWaveEntersAndLeavesWithUnderTwoPercentReflection)
 {
-    const Tank tank;
-    const WaveFit layers = runAndFit(tank, R"("x-", "x+")");
-    const WaveFit wall = runAndFit(tank, R"("x-")");
-    std::printf("regular wave, kh 1, H/L 1/50, 2 cm: layers at x- and x+: incident H %.4f m "
-                "(target %.4f), reflection %.3f, mean level %+.3f %% of h; generating layer and "
-                "a wall at x+: H %.4f, reflection %.3f\n",
-                layers.incident, tank.H, layers.reflection,
-                100 * (layers.meanLevel - tank.h) / tank.h, wall.incident, wall.reflection);
-    // Linear theory's height, within 5 %; the level held to 0.5 % of the depth.
-    EXPECT_NEAR(layers.incident, tank.H, 0.05 * tank.H);
-    EXPECT_NEAR(layers.meanLevel, tank.h, 0.005 * tank.h);
-    // Measured 3.9 % (the simulated wave's own damping over the working zone meets the layer's
-    // sea); a wall in its place sends back most of the wave.
-    EXPECT_LT(layers.reflection, 0.05);
+    const Tank wide(1.5), narrow(1.0);
+    const WaveFit layers = runAndFit(wide, R"("x-", "x+")");
+    const WaveFit one = runAndFit(narrow, R"("x-", "x+")");
+    const WaveFit wall = runAndFit(wide, R"("x-")");
+    std::printf("regular wave, kh 1, H/L 1/50, 2 cm: layers 1.5 wavelengths wide at x- and x+: "
+                "incident H %.4f m (target %.4f), reflection %.3f, mean level %+.3f %% of h; "
+                "layers one wavelength wide: reflection %.3f; a wall at x+: reflection %.3f\n",
+                layers.incident, wide.H, layers.reflection,
+                100 * (layers.meanLevel - wide.h) / wide.h, one.reflection, wall.reflection);
+    // Linear theory's height, within 5 %; the level held to 0.5 % of the depth; a numerical
+    // wave tank's 2 % reflection.
+    EXPECT_NEAR(layers.incident, wide.H, 0.05 * wide.H);
+    EXPECT_NEAR(layers.meanLevel, wide.h, 0.005 * wide.h);
+    EXPECT_LT(layers.reflection, 0.02);
+    // Narrower layers reflect more (measured 3.8 % at one wavelength); a wall sends back most.
+    EXPECT_LT(one.reflection, 0.05);
     EXPECT_GT(wall.reflection, 0.5);
 }
 
