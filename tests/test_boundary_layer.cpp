@@ -184,6 +184,13 @@ TEST(BoundaryLayerScene, BadLayersAreRefusedNamingTheField)
     has(R"({ "width": 0.5, "sides": ["x-"], "time_constant": 0 })",
         "liquid.boundary_layer.time_constant");
     has(R"({ "width": 0.5, "sides": ["x-"], "speed": 1 })", "speed");
+    // An open side behind a layer would drain the sea.
+    EXPECT_NE(error(R"({ "domain": { "min": [0,0,0], "max": [2,1,0.4], "voxel_size": 0.05,
+        "boundary": { "x+": "open" } },
+        "liquid": { "initial": [ { "type": "ocean", "level": 0.5 } ],
+        "boundary_layer": { "width": 0.5, "sides": ["x-", "x+"] } } })")
+                  .find("liquid.boundary_layer.sides: x+ is an open side"),
+              std::string::npos);
     // Two layers across the 0.4 m of z leave no working zone.
     has(R"({ "width": 0.2, "sides": ["z-", "z+"] })", "liquid.boundary_layer.width");
     EXPECT_NE(error(R"({ "domain": { "min": [0,0,0], "max": [2,1,0.4], "voxel_size": 0.05 },
