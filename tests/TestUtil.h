@@ -42,6 +42,17 @@ struct TempDir {
     }
 };
 
+/// The parser's one-line error for scene @a text, or "accepted".
+inline std::string sceneErrorOf(const std::string& text)
+{
+    try {
+        parseScene(text, "/");
+    } catch (const SceneError& e) {
+        return e.what();
+    }
+    return "accepted";
+}
+
 /// A small dam break: 8 x 8 x 8 cells of 4 cm, a 4 x 4 x 8 column of water.
 inline std::string tinyScene(const std::string& name, int frames, const std::string& extra = "")
 {

@@ -161,14 +161,7 @@ TEST(BoundaryLayer, StillSeaWithLayersOnEverySideAndAnActiveDepthStaysStill)
 
 TEST(BoundaryLayerScene, BadLayersAreRefusedNamingTheField)
 {
-    auto error = [](const std::string& text) {
-        try {
-            parseScene(text, "/");
-        } catch (const SceneError& e) {
-            return std::string(e.what());
-        }
-        return std::string("accepted");
-    };
+    const auto error = sceneErrorOf;
     const std::string base = R"({ "domain": { "min": [0,0,0], "max": [2,1,0.4], "voxel_size": 0.05 },
         "liquid": { "initial": [ { "type": "ocean", "level": 0.5 } ], "boundary_layer": )";
     auto has = [&](const std::string& layer, const std::string& what) {

@@ -248,14 +248,7 @@ TEST(ActiveDepth, CostFollowsTheSurfaceAreaNotTheDepth)
 
 TEST(OceanScene, BadOceansAreRefusedNamingTheField)
 {
-    auto error = [](const std::string& text) {
-        try {
-            parseScene(text, "/");
-        } catch (const SceneError& e) {
-            return std::string(e.what());
-        }
-        return std::string("accepted");
-    };
+    const auto error = sceneErrorOf;
     const std::string base = R"({ "domain": { "min": [0,0,0], "max": [2,1,0.2], "voxel_size": 0.05 },
         "liquid": { "initial": [ )";
     EXPECT_NE(error(base + R"({ "type": "ocean", "level": 0.5, "waves": [
