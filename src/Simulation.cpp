@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <spindrift/Simulation.h>
 
+#include "core/AirProjection.h"
 #include "core/Approach.h"
 #include "core/Colliders.h"
 #include "core/Fields.h"
@@ -23,6 +24,17 @@
 #include <unordered_set>
 
 namespace spindrift {
+
+namespace {
+/// The liquid's fastest face, what the step and the CFL record follow. With the air projection
+/// the air band's faces may outrun the liquid (air squeezed out of a closing gap): then only the
+/// faces within a cell of the liquid count, the ones its surface moves with.
+double liquidSpeed(const SimState& s, const Scene& scene)
+{
+    return scene.solver.airProjection ? maxLiquidFaceVelocity(s) : maxVelocity(*s.velocity);
+}
+} // namespace
+
 
 using namespace openvdb;
 
@@ -236,7 +248,7 @@ double Simulation::stepAtCfl(double cfl, double sprayCfl, double timeLeft, bool*
     const double sprayStep = spray >= 0 || std::isnan(spray)
                                  ? cflStepLength(spray, gmag, mState.voxelSize(), sprayCfl)
                                  : std::numeric_limits<double>::infinity();
-    double fastest = maxVelocity(*mState.velocity);
+    double fastest = liquidSpeed(mState, mScene);
     if (mState.colliderVelocity) fastest = std::max(fastest, maxVelocity(*mState.colliderVelocity));
     if (mMovingColliders)
         fastest = std::max(fastest,
@@ -296,7 +308,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
             }
         }
         stats.maxCfl = std::max(
-            stats.maxCfl, std::max(maxVelocity(*mState.velocity), maxSprayVelocity()) * dt / dx);
+            stats.maxCfl, std::max(liquidSpeed(mState, mScene), maxSprayVelocity()) * dt / dx);
 
         SubstepDiagnostics diag;
         StepContext ctx{mScene, dt, diag, dt >= timeLeft};
@@ -339,7 +351,7 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     mState.frame = stats.frame;
 
     stats.time = mState.time;
-    stats.maxVelocity = std::max(maxVelocity(*mState.velocity), maxSprayVelocity());
+    stats.maxVelocity = std::max(liquidSpeed(mState, mScene), maxSprayVelocity());
     for (size_t i = 0; i < mStages.size(); ++i)
         stats.stageSeconds.insert(stats.stageSeconds.begin() + i,
                                   {mStages[i]->name(), stageSeconds[i]});

@@ -17,11 +17,14 @@ declare -A sweeps=(
   [dam_break_friction]="dam_break --resolutions 10,20 --param physics.wall_friction=0,0.1,1"
   [splash_volume]="splash_volume --resolutions 10,15 --param spray.coupling=off,two_way"
   [splash_volume_cfl]="splash_volume --resolutions 10,15 --param time.cfl=1,2,3"
+  [splash_volume_air]="splash_volume --resolutions 10,15 --param solver.air_projection=false,true"
+  [splash_volume_air_two_way]="splash_volume --resolutions 10,15 --param solver.air_projection=false,true --set spray.coupling=two_way"
   [sheet_volume]="sheet_volume --resolutions 20,40 --param spray.coupling=off,two_way"
   [sph_targeting]="sph_targeting --resolutions 16,32"
 )
 order=(zalesak deformation zalesak_markers hydrostatic standing_wave dam_break_cfl
-       dam_break_cfl30 dam_break_trace dam_break_friction splash_volume splash_volume_cfl sheet_volume
+       dam_break_cfl30 dam_break_trace dam_break_friction splash_volume splash_volume_cfl
+       splash_volume_air splash_volume_air_two_way sheet_volume
        sph_targeting)
 (($#)) && order=("$@")
 mkdir -p "$root/tests/sweeps"

@@ -167,6 +167,10 @@ struct SolverSpec {
     /// Cells one RK2 sub-step of a back-trace or a marker's move may cross (a step that moves
     /// farther is split evenly).
     double traceStepCells = 2.0;
+    /// After the extrapolation, solve once more over the air cells of the velocity band so they
+    /// are divergence free (core/AirProjection.h): the level set then moves with fluxes that
+    /// balance in the cells its surface crosses. Off by default (see the README's limits).
+    bool airProjection = false;
 };
 
 /// Particle level set (issue 4). Keys live under "particle_level_set".

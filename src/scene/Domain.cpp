@@ -78,7 +78,7 @@ SolverSpec parseSolver(const Json& root)
     const Json& j = getObject("", root, path,
                               {"velocity_advection", "maccormack_band", "pressure_tolerance",
                                "pressure_max_iterations", "preconditioner", "extrapolation_cells",
-                               "trace_step_cells"});
+                               "trace_step_cells", "air_projection"});
     SolverSpec s;
     s.velocityAdvection =
         getEnum(path, j, "velocity_advection", s.velocityAdvection, kAdvectionNames);
@@ -92,6 +92,7 @@ SolverSpec parseSolver(const Json& root)
         getInt(path, j, "extrapolation_cells", s.extrapolationCells, kNonNegative);
     s.traceStepCells =
         getNumber(path, j, "trace_step_cells", s.traceStepCells, Limit{0, true, 8, false});
+    s.airProjection = getBool(path, j, "air_projection", s.airProjection);
     return s;
 }
 
@@ -122,7 +123,8 @@ Json solverToJson(const SolverSpec& s)
             {"pressure_max_iterations", s.pressureMaxIterations},
             {"preconditioner", nameOf(s.preconditioner, kPreconditionerNames)},
             {"extrapolation_cells", s.extrapolationCells},
-            {"trace_step_cells", s.traceStepCells}};
+            {"trace_step_cells", s.traceStepCells},
+            {"air_projection", s.airProjection}};
 }
 
 } // namespace spindrift::scenejson

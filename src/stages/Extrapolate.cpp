@@ -17,8 +17,10 @@
 /// flow, not its own, and a grid-scale ripple grew from the solver's round-off by 3-10x a second
 /// (0.003 m/s after 4 s beside a collider). Upwind, a face above a flat surface takes its own
 /// column's velocity.
+#include "core/AirProjection.h"
 #include "core/Boundary.h"
 #include "core/Fields.h"
+#include "core/Multigrid.h"
 #include "stages/Stage.h"
 
 #include <openvdb/tree/LeafManager.h>
@@ -52,6 +54,7 @@ public:
         for (int layer = 0; layer < 3 * mLayers; ++layer)
             if (!sweep(vel, *known, s.surface->tree(), done)) break;
         zeroUnreached(vel, *known);
+        if (mScene.solver.airProjection) projectAirBand(s, mScene, mLayers, &mMultigrid);
     }
 
 private:
@@ -185,6 +188,7 @@ private:
 
     const Scene& mScene;
     int mLayers;
+    MultigridStorage mMultigrid; ///< the air solve's hierarchy arrays, reused between substeps
 };
 
 } // namespace
