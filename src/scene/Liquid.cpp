@@ -345,18 +345,23 @@ LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir)
     return l;
 }
 
+namespace {
+bool hasOcean(const LiquidSpec& liquid)
+{
+    return std::any_of(liquid.initial.begin(), liquid.initial.end(),
+                       [](const ShapeSpec& s) { return s.type == ShapeSpec::Type::Ocean; });
+}
+} // namespace
+
 void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSpec& physics)
 {
     const auto& g = physics.gravity;
-    if (liquid.activeDepth > 0 &&
-        std::none_of(liquid.initial.begin(), liquid.initial.end(),
-                     [](const ShapeSpec& s) { return s.type == ShapeSpec::Type::Ocean; }))
+    if (liquid.activeDepth > 0 && !hasOcean(liquid))
         fail("liquid.active_depth", "needs an ocean in liquid.initial (the band lies under its "
                                     "still level)");
     if (liquid.boundaryLayer.enabled()) {
         const BoundaryLayerSpec& b = liquid.boundaryLayer;
-        if (std::none_of(liquid.initial.begin(), liquid.initial.end(),
-                         [](const ShapeSpec& s) { return s.type == ShapeSpec::Type::Ocean; }))
+        if (!hasOcean(liquid))
             fail("liquid.boundary_layer", "needs an ocean in liquid.initial (the layers relax "
                                           "toward its sea)");
         // An open side holds p = 0 beyond it, so the sea would drain out through the layer.

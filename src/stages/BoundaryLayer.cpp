@@ -99,34 +99,15 @@ private:
         return box;
     }
 
-    void relaxLevelSet(SimState& s, double t, double rate) const
-    {
-        const float background = s.surface->background();
-        const int top = s.reservoirTop;
-        tree::LeafManager<FloatTree> leaves(s.surface->tree());
-        leaves.foreach([&](FloatTree::LeafNodeType& leaf, size_t) {
-            if (!touches(s, leaf.getNodeBoundingBox())) return;
-            std::optional<tree::ValueAccessor<const FloatTree>> solid;
-            if (s.collider) solid.emplace(s.collider->tree());
-            for (auto it = leaf.beginValueOn(); it; ++it) {
-                const Coord c = it.getCoord();
-                if (c.y() < top || !s.inDomain(c)) continue; // the reservoir keeps its face
-                if (solid && solid->getValue(c) < 0) continue;
-                const Vec3d p = s.xform->indexToWorld(c);
-                const double a = rate * weight(p);
-                if (a <= 0) continue;
-                const double target = std::clamp(mSea.surfaceDistance({p[0], p[1], p[2]}, t),
-                                                  -double(background), double(background));
-                it.setValue(float(*it + a * (target - *it)));
-            }
-        });
-    }
-
-    void relaxVelocity(SimState& s, double t, double rate) const
+    /// @a visit(it, c) for every active voxel of @a tree, in parallel over the leaves that reach
+    /// into a layer, that lies in the domain, above the reservoir (it keeps its face) and outside
+    /// the colliders.
+    template<typename TreeT, typename Visit>
+    void forEachLayerVoxel(const SimState& s, TreeT& tree, const Visit& visit) const
     {
         const int top = s.reservoirTop;
-        tree::LeafManager<Vec3fTree> leaves(s.velocity->tree());
-        leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
+        tree::LeafManager<TreeT> leaves(tree);
+        leaves.foreach([&](typename TreeT::LeafNodeType& leaf, size_t) {
             if (!touches(s, leaf.getNodeBoundingBox())) return;
             std::optional<tree::ValueAccessor<const FloatTree>> solid;
             if (s.collider) solid.emplace(s.collider->tree());
@@ -134,18 +115,38 @@ private:
                 const Coord c = it.getCoord();
                 if (c.y() < top || !s.inDomain(c)) continue;
                 if (solid && solid->getValue(c) < 0) continue;
-                Vec3f u = *it;
-                for (int axis = 0; axis < 3; ++axis) {
-                    Vec3d face = c.asVec3d();
-                    face[axis] -= 0.5; // the MAC face on the cell's negative side
-                    const Vec3d p = s.xform->indexToWorld(face);
-                    const double a = rate * weight(p);
-                    if (a <= 0) continue;
-                    const double target = mSea.velocity({p[0], p[1], p[2]}, t)[axis];
-                    u[axis] = float(u[axis] + a * (target - u[axis]));
-                }
-                it.setValue(u);
+                visit(it, c);
             }
+        });
+    }
+
+    void relaxLevelSet(SimState& s, double t, double rate) const
+    {
+        const double background = s.surface->background();
+        forEachLayerVoxel(s, s.surface->tree(), [&](auto& it, const Coord& c) {
+            const Vec3d p = s.xform->indexToWorld(c);
+            const double a = rate * weight(p);
+            if (a <= 0) return;
+            const double target =
+                std::clamp(mSea.surfaceDistance({p[0], p[1], p[2]}, t), -background, background);
+            it.setValue(float(*it + a * (target - *it)));
+        });
+    }
+
+    void relaxVelocity(SimState& s, double t, double rate) const
+    {
+        forEachLayerVoxel(s, s.velocity->tree(), [&](auto& it, const Coord& c) {
+            Vec3f u = *it;
+            for (int axis = 0; axis < 3; ++axis) {
+                Vec3d face = c.asVec3d();
+                face[axis] -= 0.5; // the MAC face on the cell's negative side
+                const Vec3d p = s.xform->indexToWorld(face);
+                const double a = rate * weight(p);
+                if (a <= 0) continue;
+                const double target = mSea.velocity({p[0], p[1], p[2]}, t)[axis];
+                u[axis] = float(u[axis] + a * (target - u[axis]));
+            }
+            it.setValue(u);
         });
     }
 
