@@ -98,6 +98,18 @@ Scene seaPatch(double depth, double activeDepth)
     return parseScene(text, "/");
 }
 
+/// seaPatch 1 m deep with active_depth 0.25 m, with boundary layers @a width wide on all four
+/// sides (0: none); walls on every side, as layers need.
+Scene layeredSeaPatch(double width)
+{
+    Scene scene = seaPatch(1.0, 0.25);
+    if (width > 0) {
+        scene.liquid.boundaryLayer.width = width;
+        scene.liquid.boundaryLayer.sides = {true, true, true, true};
+    }
+    return scene;
+}
+
 struct DamResult {
     double secondsPerFrame = 0, stateMB = 0;
     uint64_t liquidVoxels = 0;
@@ -807,6 +819,27 @@ void benchDeepWater(Report& report, const BenchOptions& options)
 /// The paper's Fig. 6 ocean ran on a 560 x 120 x 320 grid at 30 s to 3 min a frame on four
 /// Opteron machines: ocean_lighthouse (two-way spray, mist) refined to the same cell count in
 /// its box, a few frames in a child process.
+/// Boundary layers: what relaxing the sea's sides costs a frame, per m^2 of the layers' band.
+void benchBoundaryLayers(Report& report)
+{
+    Table& t = report.table("Boundary layers: the 1 m deep patch with active_depth 0.25 m, one "
+                            "frame, layers on all four sides",
+                            {"layer width m", "layer area m^2", "s/frame", "boundaryLayer s",
+                             "boundaryLayer s / m^2 of layer", "state MB"});
+    for (double width : {0.0, 0.125, 0.25}) {
+        report.progress("boundary layers " + num(width, "%.3f").text + " m");
+        Simulation sim(layeredSeaPatch(width));
+        const FrameStats st = sim.advanceFrame();
+        double layer = 0;
+        for (const auto& [stage, seconds] : st.stageSeconds)
+            if (stage == "boundaryLayer") layer = seconds;
+        const double area = 1.0 - (1.0 - 2 * width) * (1.0 - 2 * width);
+        t.add({num(width, "%.3f"), num(area, "%.2f"), num(st.wallSeconds, "%.3f"),
+               num(layer, "%.4f"), width > 0 ? num(layer / area, "%.4f") : Cell(""),
+               num(stateMemoryMB(sim.state()), "%.0f")});
+    }
+}
+
 void benchPaperScale(Report& report, const BenchOptions& options)
 {
     const int frames = 2;
@@ -901,6 +934,7 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
     benchCg(report, options, bandwidthGBs);
     benchSplash(report, options);
     benchDeepWater(report, options);
+    benchBoundaryLayers(report);
     benchSph(report, options);
     if (options.full) benchPaperScale(report, options);
     report.finish();
