@@ -195,6 +195,74 @@ std::string stillSea(double width, double level, double activeDepth)
 
 } // namespace
 
+namespace {
+
+struct CrestTrack {
+    double speed = 0, height = 0, travelled = 0;
+};
+
+/// The issue's solitary wave (H / h = 0.2, h = 0.3 m, 2 cm cells: 15 per depth) over 20 depths:
+/// the least-squares crest speed over the whole travel and the mean crest height over its second
+/// half, with the particle level set and volume control each on or off.
+CrestTrack solitaryOverTwentyDepths(bool markers, bool volumeControl)
+{
+    const double dx = 0.02, h = 0.3, H = 0.06, x0 = 1.2;
+    Scene scene = parseScene(
+        flume(8.4, 0.5, dx,
+              R"({ "initial": [ { "type": "ocean", "level": 0.3, "waves": [
+                  { "type": "solitary", "height": 0.06, "x0": 1.2 } ] } ] })"),
+        "/");
+    scene.pls.enabled = markers;
+    scene.liquid.volumeControl.enabled = volumeControl;
+    Simulation sim(scene);
+    const double c = std::sqrt(kG * (h + H));
+    std::vector<double> t, x, height;
+    while (sim.state().time < 20 * h / c) {
+        sim.advanceFrame();
+        const auto [cx, ch] = crest(sim.state(), h);
+        t.push_back(sim.state().time);
+        x.push_back(cx);
+        height.push_back(ch - h);
+    }
+    double st = 0, sx = 0, stt = 0, stx = 0;
+    const double n = double(t.size());
+    for (size_t i = 0; i < t.size(); ++i) {
+        st += t[i]; sx += x[i]; stt += t[i] * t[i]; stx += t[i] * x[i];
+    }
+    CrestTrack track;
+    track.speed = (n * stx - st * sx) / (n * stt - st * st);
+    track.travelled = x.back() - x0;
+    for (size_t i = t.size() / 2; i < t.size(); ++i) track.height += height[i];
+    track.height /= double(t.size() - t.size() / 2);
+    return track;
+}
+
+} // namespace
+
+TEST(Ocean, SolitaryWaveSpeedDoesNotDependOnVolumeControl)
+{
+    // Over 20 depths (6 m, 3.2 s). Measured: the plain level set runs at -1.2 % of
+    // sqrt(g(h+H)) and keeps the height (0.0612 m); with the markers -3.5 % and 0.0563 m, with
+    // volume control on too -3.4 % and 0.0572 m. Volume control's divergence does not bend the
+    // crest (within 0.1 %); the markers slow it by 2.3 %: their positive (air-side) corrections
+    // erode the crest (without them the markers' run keeps -1.2 % and 0.0616 m).
+    const CrestTrack plain = solitaryOverTwentyDepths(false, false);
+    const CrestTrack markers = solitaryOverTwentyDepths(true, false);
+    const CrestTrack defaults = solitaryOverTwentyDepths(true, true);
+    const double c = std::sqrt(kG * (0.3 + 0.06));
+    for (const auto& [name, k] : {std::pair<const char*, const CrestTrack&>{"plain", plain},
+                                  {"markers", markers}, {"defaults", defaults}})
+        std::printf("solitary wave over 20 depths, %s: speed %.4f m/s (%+.2f %% of "
+                    "sqrt(g(h+H))), height %.4f m, travelled %.2f m\n",
+                    name, k.speed, 100 * (k.speed / c - 1), k.height, k.travelled);
+    EXPECT_GT(plain.travelled, 19 * 0.3);
+    EXPECT_NEAR(plain.speed, c, 0.02 * c);
+    EXPECT_NEAR(plain.height, 0.06, 0.05 * 0.06);
+    EXPECT_NEAR(defaults.speed, markers.speed, 0.01 * markers.speed);
+    EXPECT_NEAR(defaults.height, markers.height, 0.03 * markers.height);
+    EXPECT_NEAR(markers.speed, plain.speed, 0.03 * plain.speed);
+}
+
 TEST(ActiveDepth, StillSeaStaysStillAndKeepsItsLevel)
 {
     // Level on an odd fraction of a cell; only 0.1 m (4 cells) under the surface is simulated.
