@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <tuple>
+#include <vector>
 
 using namespace spindrift;
 using namespace spindrift::test;
@@ -61,6 +62,17 @@ double solitaryEta(double H, double h, double x)
     const double K = std::sqrt(3 * H / (4 * h * h * h));
     const double c = std::cosh(K * x);
     return H / (c * c);
+}
+
+/// Least-squares slope of @a x against @a t over samples @a from to the end.
+double slope(const std::vector<double>& t, const std::vector<double>& x, size_t from)
+{
+    double st = 0, sx = 0, stt = 0, stx = 0;
+    const double n = double(t.size() - from);
+    for (size_t i = from; i < t.size(); ++i) {
+        st += t[i]; sx += x[i]; stt += t[i] * t[i]; stx += t[i] * x[i];
+    }
+    return (n * stx - st * sx) / (n * stt - st * st);
 }
 
 } // namespace
@@ -151,13 +163,7 @@ TEST(Ocean, SolitaryWaveKeepsItsSpeedAndHeightOverTenDepths)
         height = ch - h;
     }
     // Least-squares crest speed over the second half of the travel.
-    const size_t n0 = t.size() / 2;
-    double st = 0, sx = 0, stt = 0, stx = 0;
-    const double n = double(t.size() - n0);
-    for (size_t i = n0; i < t.size(); ++i) {
-        st += t[i]; sx += x[i]; stt += t[i] * t[i]; stx += t[i] * x[i];
-    }
-    const double speed = (n * stx - st * sx) / (n * stt - st * st);
+    const double speed = slope(t, x, t.size() / 2);
     const double travelled = x.back() - x0;
     std::printf("solitary wave: crest speed %.4f m/s (sqrt(g(h+H)) = %.4f), travelled %.3f m, "
                 "height %.4f m (H = %.4f)\n", speed, c, travelled, height, H);
@@ -224,13 +230,8 @@ CrestTrack solitaryOverTwentyDepths(bool markers, bool volumeControl)
         x.push_back(cx);
         height.push_back(ch - h);
     }
-    double st = 0, sx = 0, stt = 0, stx = 0;
-    const double n = double(t.size());
-    for (size_t i = 0; i < t.size(); ++i) {
-        st += t[i]; sx += x[i]; stt += t[i] * t[i]; stx += t[i] * x[i];
-    }
     CrestTrack track;
-    track.speed = (n * stx - st * sx) / (n * stt - st * st);
+    track.speed = slope(t, x, 0);
     track.travelled = x.back() - x0;
     for (size_t i = t.size() / 2; i < t.size(); ++i) track.height += height[i];
     track.height /= double(t.size() - t.size() / 2);
