@@ -114,12 +114,23 @@ struct ShapeSpec {
     bool moves() const { return !motion.empty() || isSequence() || velocityGiven; }
 };
 
+/// domain.follow: the simulated window moves in whole cells (x and z) with a target, either
+/// keyframed translation `translate` [[t, x, y, z], ...] (linear between keys, held beyond the
+/// ends; the window's offset is the target's displacement from t = 0) or the collider named
+/// `collider`, whose motion it tracks.
+struct FollowSpec {
+    std::vector<std::array<double, 4>> translate;
+    std::string collider;
+    bool enabled() const { return !translate.empty() || !collider.empty(); }
+};
+
 struct DomainSpec {
     Vec3 min{0, 0, 0}, max{1, 1, 1};
     double voxelSize = 0.02;
     std::array<BoundaryType, 6> boundary{BoundaryType::Wall, BoundaryType::Wall,
                                          BoundaryType::Wall, BoundaryType::Open,
                                          BoundaryType::Wall, BoundaryType::Wall};
+    FollowSpec follow;
 };
 
 struct TimeSpec {
@@ -334,6 +345,13 @@ struct MistSpec {
     int64_t maxParticles = 2000000;
 };
 
+/// output.far_field: the ocean's analytic sea beyond the simulated window, for the renderer.
+struct FarFieldSpec {
+    double extent = 0;    ///< m around the window (x and z); 0: none
+    double voxelSize = 0; ///< m; 0: the domain's
+    bool enabled() const { return extent > 0; }
+};
+
 struct OutputSpec {
     std::string dir;                                   ///< resolved; default "out/<name>"
     std::vector<std::string> channels{"surface", "vel"};
@@ -350,6 +368,9 @@ struct OutputSpec {
     /// report.json's frames list each stage's change of the liquid and spray volume (a volume
     /// measure after every stage: for finding where a scene loses, not for production runs).
     bool stageVolumes = false;
+    /// Level set `ocean` (the sea outside the window's working zone) and fog `window_mask` in
+    /// every frame's file; `<name>_ocean.FFFF.ply|obj` beside the surface mesh when `mesh` asks.
+    FarFieldSpec farField;
 };
 
 struct Scene {

@@ -35,6 +35,9 @@ struct SphFields {
 struct SimState {
     openvdb::math::Transform::Ptr xform;  ///< cell-centred simulation transform
     openvdb::Coord cells;                 ///< number of cells in the domain per axis
+    /// domain.follow: the cells the window has moved from the scene's domain (x and z). The
+    /// transform moves with it: cell ijk is centred at domain.min + (ijk + shift + 0.5) dx.
+    openvdb::Coord shift{0, 0, 0};
     openvdb::FloatGrid::Ptr surface;      ///< liquid level set (phi < 0 inside), GRID_LEVEL_SET
     openvdb::Vec3fGrid::Ptr velocity;     ///< MAC face velocity (m/s), GRID_STAGGERED
     openvdb::FloatGrid::Ptr pressure;     ///< pressure (Pa) on liquid cells from the last solve

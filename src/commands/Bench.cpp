@@ -5,6 +5,7 @@
 
 #include "commands/BenchScenes.h"
 #include "commands/BenchTable.h"
+#include "io/FarField.h"
 
 #include <nlohmann/json.hpp>
 #include <openvdb/tools/PointIndexGrid.h>
@@ -840,6 +841,53 @@ void benchBoundaryLayers(Report& report)
     }
 }
 
+/// output.far_field around the layered patch's 1 m^2 window: building `ocean` (the frame's sea
+/// as a narrow band over the window grown by the extent) and `window_mask`, as every frame's
+/// writer does. Best of three.
+void benchFarField(Report& report)
+{
+    Table& t = report.table("Far field: the sea around the 1 m^2 patch (layers 0.25 m), one frame's "
+                            "ocean and window_mask",
+                            {"sea", "extent m", "voxel m", "area m^2", "ocean voxels",
+                             "ocean s", "ocean s / 1000 m^2", "window_mask s", "MB"});
+    struct Case {
+        const char* sea;
+        double extent, voxel;
+    };
+    const std::string jonswap = R"({ "type": "spectrum", "wind_speed": 8, "fetch": 20000,
+        "significant_height": 0.3, "patch_size": 40, "resolution": 128, "chop": 0.5 })";
+    for (const Case& c : {Case{"linear", 5, 0.05}, Case{"linear", 20, 0.1},
+                          Case{"jonswap", 20, 0.1}}) {
+        report.progress(std::string("far field ") + c.sea + " " + num(c.extent, "%.0f").text + " m");
+        Scene scene = layeredSeaPatch(0.25);
+        if (std::string(c.sea) == "jonswap") {
+            const std::string text = R"({ "domain": { "min": [0,0,0], "max": [1,1.2,1], "voxel_size": 0.025 },
+                "liquid": { "initial": [ { "type": "ocean", "level": 1, "waves": [)" + jonswap +
+                                     "] } ] } }";
+            scene.liquid.initial = parseScene(text, "/").liquid.initial;
+        }
+        scene.output.farField.extent = c.extent;
+        scene.output.farField.voxelSize = c.voxel;
+        const Window window{scene.domain.min, scene.domain.max};
+        double oceanS = 1e30, maskS = 1e30;
+        openvdb::FloatGrid::Ptr ocean, mask;
+        for (int rep = 0; rep < 3; ++rep) {
+            auto t0 = std::chrono::steady_clock::now();
+            ocean = farFieldOcean(scene, window, 0.5);
+            auto t1 = std::chrono::steady_clock::now();
+            mask = windowMask(scene, window);
+            auto t2 = std::chrono::steady_clock::now();
+            oceanS = std::min(oceanS, std::chrono::duration<double>(t1 - t0).count());
+            maskS = std::min(maskS, std::chrono::duration<double>(t2 - t1).count());
+        }
+        const double area = (1 + 2 * c.extent) * (1 + 2 * c.extent);
+        t.add({c.sea, num(c.extent, "%.0f"), num(c.voxel, "%.2f"), num(area, "%.0f"),
+               integer(ocean->activeVoxelCount()), num(oceanS, "%.3f"),
+               num(1000 * oceanS / area, "%.4f"), num(maskS, "%.4f"),
+               num(double(ocean->memUsage() + mask->memUsage()) / 1048576.0, "%.1f")});
+    }
+}
+
 void benchPaperScale(Report& report, const BenchOptions& options)
 {
     const int frames = 2;
@@ -935,6 +983,7 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
     benchSplash(report, options);
     benchDeepWater(report, options);
     benchBoundaryLayers(report);
+    benchFarField(report);
     benchSph(report, options);
     if (options.full) benchPaperScale(report, options);
     report.finish();

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace spindrift {
 
@@ -17,6 +18,13 @@ constexpr double kDeep = 20.0;
 double sech2(double x) { const double c = std::cosh(std::min(std::abs(x), 350.0)); return 1.0 / (c * c); }
 
 } // namespace
+
+const OceanSpec& firstOcean(const LiquidSpec& liquid)
+{
+    for (const ShapeSpec& s : liquid.initial)
+        if (s.type == ShapeSpec::Type::Ocean) return s.ocean;
+    throw std::logic_error("no ocean in liquid.initial (the parser requires one)");
+}
 
 OceanField::OceanField(const OceanSpec& spec) : mSpec(spec), mDepth(spec.level - spec.floor)
 {

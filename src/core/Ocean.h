@@ -12,6 +12,10 @@ namespace spindrift {
 
 class SpectralSea;
 
+/// The first ocean of liquid.initial (the one the boundary layers and the far field follow).
+/// Throws std::logic_error if there is none (the parser requires one where it is used).
+const OceanSpec& firstOcean(const LiquidSpec& liquid);
+
 class OceanField {
 public:
     explicit OceanField(const OceanSpec& spec);

@@ -4,8 +4,11 @@
 #include <spindrift/Simulation.h>
 #include <spindrift/Version.h>
 
-#include "io/ClosedSurface.h"
 #include "core/Fields.h"
+#include "core/Ocean.h"
+#include "io/ClosedSurface.h"
+#include "io/FarField.h"
+#include "io/MeshOut.h"
 #include "io/PointsIO.h"
 
 #include <openvdb/io/File.h>
@@ -146,6 +149,9 @@ void writeSprayFrame(const Scene& scene, const SimState& state, int frame, const
 struct VdbFileCopy::Contents {
     std::string path;
     GridCPtrVec grids;
+    /// Grids that need nothing of the state, made when the file is written (on the writer's
+    /// thread, while the next frame runs).
+    std::vector<std::function<GridCPtrVec()>> late;
     MetaMap meta;
     uint32_t compression;
 };
@@ -158,7 +164,12 @@ const std::string& VdbFileCopy::path() const { return mContents->path; }
 
 void VdbFileCopy::write() const
 {
-    writeAtomically(mContents->path, mContents->grids, mContents->meta, mContents->compression);
+    GridCPtrVec grids = mContents->grids;
+    for (const auto& make : mContents->late) {
+        const GridCPtrVec more = make();
+        grids.insert(grids.end(), more.begin(), more.end());
+    }
+    writeAtomically(mContents->path, grids, mContents->meta, mContents->compression);
 }
 
 namespace {
@@ -179,6 +190,8 @@ public:
     {
         add(toPointsGrid(set, xform, name, filter, withKind, withAge));
     }
+    /// Grids @a make returns when the file is written.
+    void addLate(std::function<GridPtrVec()> make) { mLate.push_back(std::move(make)); }
     /// The file, with @a finish applied to every grid.
     VdbFileCopy file(std::string path, const std::function<void(GridBase&)>& finish,
                      MetaMap meta, uint32_t compression)
@@ -189,6 +202,15 @@ public:
             finish(*g);
             c->grids.push_back(g);
         }
+        for (auto& make : mLate)
+            c->late.push_back([make = std::move(make), finish] {
+                GridCPtrVec out;
+                for (const GridBase::Ptr& g : make()) {
+                    finish(*g);
+                    out.push_back(g);
+                }
+                return out;
+            });
         c->meta = std::move(meta);
         c->compression = compression;
         return VdbFileCopy(std::move(c));
@@ -196,7 +218,34 @@ public:
 
 private:
     GridPtrVec mGrids;
+    std::vector<std::function<GridPtrVec()>> mLate;
 };
+
+/// output.far_field's grids for the frame at time @a t, and its mesh when output.mesh asks.
+GridPtrVec farFieldGrids(const Scene& scene, const Window& window, double t, int frame)
+{
+    FloatGrid::Ptr ocean = farFieldOcean(scene, window, t);
+    if (scene.output.mesh != OutputSpec::Mesh::None) {
+        const OceanField sea(firstOcean(scene.liquid));
+        writeLevelSetMesh(*ocean, meshFramePath(scene.output.dir, scene.name + "_ocean", frame,
+                                                scene.output.mesh),
+                          scene.output.mesh,
+                          "spindrift far-field sea, frame " + std::to_string(frame),
+                          [&](const Vec3s& p) {
+                              const Vec3 v = sea.velocity({p[0], p[1], p[2]}, t);
+                              return Vec3f(float(v[0]), float(v[1]), float(v[2]));
+                          },
+                          // The sea beyond the working zone (the surface mesh has that), and
+                          // not the walls the open sheet's edges make down into the deep.
+                          [&](const Vec3s& c) {
+                              const double level = firstOcean(scene.liquid).level;
+                              return !inWorkingZone(scene, window, c[0], c[2]) &&
+                                     std::abs(c[1] - level - sea.elevation(c[0], c[2], t)) <
+                                         0.25 * scene.output.farField.voxelSize;
+                          });
+    }
+    return {ocean, windowMask(scene, window)};
+}
 
 template<typename GridT>
 typename GridT::Ptr renamedCopy(const GridT& g, const char* name)
@@ -243,6 +292,13 @@ VdbFileCopy copyFrame(const Scene& scene, const SimState& state, const std::stri
         } else if (channel == "collider" && state.collider) {
             grids.add(renamedCopy(*state.collider, "collider"));
         }
+    }
+    if (scene.output.farField.enabled()) {
+        auto copy = std::make_shared<const Scene>(scene);
+        const Window window{scene.domain.min, scene.domain.max};
+        grids.addLate([copy, window, t = state.time, frame = state.frame] {
+            return farFieldGrids(*copy, window, t, frame);
+        });
     }
     const bool half = scene.output.half;
     return grids.file(

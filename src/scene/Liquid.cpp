@@ -345,13 +345,11 @@ LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir)
     return l;
 }
 
-namespace {
 bool hasOcean(const LiquidSpec& liquid)
 {
     return std::any_of(liquid.initial.begin(), liquid.initial.end(),
                        [](const ShapeSpec& s) { return s.type == ShapeSpec::Type::Ocean; });
 }
-} // namespace
 
 void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSpec& physics)
 {

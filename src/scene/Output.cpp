@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file Output.cpp
 /// @brief Scene section `output`: cache folder, channels, compression, half floats,
-/// per-frame meshes and previews.
+/// per-frame meshes, previews and the far-field sea.
 #include "scene/SceneJson.h"
 
 #include <algorithm>
@@ -40,7 +40,7 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
 {
     const std::string path = "output";
     const Json& j = getObject("", root, path, {"dir", "channels", "compression", "half", "mesh", "preview",
-                                                   "preview_camera", "stage_volumes"});
+                                                   "preview_camera", "stage_volumes", "far_field"});
     OutputSpec o;
     // A dir given in the scene is relative to the scene's folder; the default is relative to
     // the working directory, so `spindrift run scenes/x.json` writes ./out/x.
@@ -68,6 +68,13 @@ OutputSpec parseOutput(const Json& root, const std::string& sceneName, const fs:
         if (o.previewEye == o.previewTarget)
             failValue(child(cp, "target"), "must differ from the eye", *find(c, "target"));
     }
+    if (find(j, "far_field")) {
+        const std::string fp = child(path, "far_field");
+        const Json& f = getObject(path, j, "far_field", {"extent", "voxel_size"});
+        if (!find(f, "extent")) fail(fp, "missing key \"extent\"");
+        o.farField.extent = getNumber(fp, f, "extent", o.farField.extent, kPositive);
+        o.farField.voxelSize = getNumber(fp, f, "voxel_size", o.farField.voxelSize, kNonNegative);
+    }
     const bool surface =
         std::find(o.channels.begin(), o.channels.end(), "surface") != o.channels.end();
     if ((o.preview || o.mesh != OutputSpec::Mesh::None) && !surface)
@@ -85,6 +92,8 @@ Json outputToJson(const OutputSpec& o)
            {"mesh", nameOf(o.mesh, kMeshNames)},
            {"preview", o.preview},
            {"stage_volumes", o.stageVolumes}};
+    if (o.farField.enabled())
+        j["far_field"] = {{"extent", o.farField.extent}, {"voxel_size", o.farField.voxelSize}};
     if (o.previewCameraGiven)
         j["preview_camera"] = {{"eye", o.previewEye}, {"target", o.previewTarget},
                                {"fov", o.previewFov}};

@@ -62,6 +62,9 @@ Scene parseTree(const Json& root, const std::string& baseDir)
         scene.spray.targetParticlesPerCell = 0.75 * scene.pls.particlesPerCell;
     scene.mist = parseMist(root);
     scene.output = parseOutput(root, scene.name, base, scene.mist.enabled);
+    if (scene.output.farField.enabled() && !hasOcean(scene.liquid))
+        fail("output.far_field", "needs an ocean in liquid.initial (the far field is its sea)");
+    if (scene.output.farField.voxelSize == 0) scene.output.farField.voxelSize = scene.domain.voxelSize;
     return scene;
 }
 

@@ -197,6 +197,8 @@ PhysicsSpec parsePhysics(const Json& root);
 SolverSpec parseSolver(const Json& root);
 PlsSpec parsePls(const Json& root);
 LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir);
+/// True if liquid.initial holds an ocean.
+bool hasOcean(const LiquidSpec& liquid);
 /// Oceans take the domain's floor and extent and gravity's magnitude; checks they fit.
 void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSpec& physics);
 std::vector<ShapeSpec> parseShapes(const std::string& path, const Json* list,

@@ -17,6 +17,7 @@
 /// The work is the layers' leaves only.
 #include "core/Fields.h"
 #include "core/Ocean.h"
+#include "core/RelaxationZone.h"
 #include "stages/Stage.h"
 
 #include <openvdb/tree/LeafManager.h>
@@ -35,17 +36,10 @@ using namespace openvdb;
 
 namespace {
 
-const OceanSpec& firstOcean(const Scene& scene)
-{
-    for (const ShapeSpec& s : scene.liquid.initial)
-        if (s.type == ShapeSpec::Type::Ocean) return s.ocean;
-    throw std::logic_error("boundaryLayer: no ocean (the parser requires one)");
-}
-
 class BoundaryLayerStage final : public Stage {
 public:
     explicit BoundaryLayerStage(const Scene& scene)
-        : mSpec(scene.liquid.boundaryLayer), mSea(firstOcean(scene)),
+        : mSpec(scene.liquid.boundaryLayer), mSea(firstOcean(scene.liquid)),
           mMin(scene.domain.min), mMax(scene.domain.max)
     {
     }
@@ -67,15 +61,7 @@ private:
     /// w(chi) at world @a p: 0 outside every layer, rising to 1 at a chosen side.
     double weight(const Vec3d& p) const
     {
-        double chi = 0;
-        const double w = mSpec.width;
-        if (mSpec.sides[0]) chi = std::max(chi, 1.0 - (p[0] - mMin[0]) / w);
-        if (mSpec.sides[1]) chi = std::max(chi, 1.0 - (mMax[0] - p[0]) / w);
-        if (mSpec.sides[2]) chi = std::max(chi, 1.0 - (p[2] - mMin[2]) / w);
-        if (mSpec.sides[3]) chi = std::max(chi, 1.0 - (mMax[2] - p[2]) / w);
-        if (chi <= 0) return 0;
-        chi = std::min(chi, 1.0);
-        return (std::exp(std::pow(chi, 3.5)) - 1.0) / (M_E - 1.0);
+        return relaxationWeight(mSpec, mMin, mMax, p[0], p[2]);
     }
     /// True if leaf box @a box (index) reaches into a layer.
     bool touches(const SimState& s, const CoordBBox& box) const
