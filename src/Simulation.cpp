@@ -93,6 +93,7 @@ void Simulation::buildStages()
     const bool moving = std::any_of(mScene.colliders.begin(), mScene.colliders.end(),
                                     [](const ShapeSpec& c) { return c.moves(); });
     mMovingColliders = moving;
+    if (mScene.domain.follow.enabled()) mStages.push_back(makeFollowWindowStage(mScene));
     if (moving) mStages.push_back(makeMoveCollidersStage(mScene));
     if (grid) {
         if (mScene.pls.enabled) mStages.push_back(makeAdvectParticlesStage(mScene));

@@ -107,6 +107,7 @@ struct ShapeSpec {
     OceanSpec ocean;                  ///< ocean: level and waves (liquid.initial only)
     RigidMotion motion;               ///< colliders: keyframed rigid motion
     int startFrame = 1;               ///< vdb sequence: the file number at t = 0
+    std::string name;                 ///< colliders: optional, unique (domain.follow names one)
     std::string jsonPath;             ///< e.g. "liquid.initial[2]", for error messages
     bool isSequence() const;          ///< a vdb file pattern with a frame number
     /// The file of a sequence for file number @a number (the file itself if not a sequence).
@@ -114,10 +115,10 @@ struct ShapeSpec {
     bool moves() const { return !motion.empty() || isSequence() || velocityGiven; }
 };
 
-/// domain.follow: the simulated window moves in whole cells (x and z) with a target, either
-/// keyframed translation `translate` [[t, x, y, z], ...] (linear between keys, held beyond the
-/// ends; the window's offset is the target's displacement from t = 0) or the collider named
-/// `collider`, whose motion it tracks.
+/// domain.follow: the simulated window moves in whole cells (x and z; y is ignored) with a
+/// target, either keyframed translation `translate` [[t, x, y, z], ...] (linear between keys,
+/// held beyond the ends) or the collider named `collider` (its pivot's path). The window is
+/// offset by the target's displacement since t = 0.
 struct FollowSpec {
     std::vector<std::array<double, 4>> translate;
     std::string collider;

@@ -824,19 +824,32 @@ void benchDeepWater(Report& report, const BenchOptions& options)
 void benchBoundaryLayers(Report& report)
 {
     Table& t = report.table("Boundary layers: the 1 m deep patch with active_depth 0.25 m, one "
-                            "frame, layers on all four sides",
+                            "frame, layers on all four sides; last row: the window following a "
+                            "target at 2 m/s",
                             {"layer width m", "layer area m^2", "s/frame", "boundaryLayer s",
-                             "boundaryLayer s / m^2 of layer", "state MB"});
-    for (double width : {0.0, 0.125, 0.25}) {
-        report.progress("boundary layers " + num(width, "%.3f").text + " m");
-        Simulation sim(layeredSeaPatch(width));
+                             "boundaryLayer s / m^2 of layer", "followWindow s", "state MB"});
+    struct Case {
+        double width;
+        bool follow;
+    };
+    for (const Case c : {Case{0.0, false}, Case{0.125, false}, Case{0.25, false}, Case{0.25, true}}) {
+        const double width = c.width;
+        report.progress("boundary layers " + num(width, "%.3f").text + " m" +
+                        (c.follow ? ", following" : ""));
+        Scene scene = layeredSeaPatch(width);
+        // 2 m/s along x: two cells of 2.5 cm about every other substep.
+        if (c.follow) scene.domain.follow.translate = {{0, 0, 0, 0}, {1, 2, 0, 0}};
+        Simulation sim(scene);
         const FrameStats st = sim.advanceFrame();
-        double layer = 0;
-        for (const auto& [stage, seconds] : st.stageSeconds)
+        double layer = 0, follow = 0;
+        for (const auto& [stage, seconds] : st.stageSeconds) {
             if (stage == "boundaryLayer") layer = seconds;
+            if (stage == "followWindow") follow = seconds;
+        }
         const double area = 1.0 - (1.0 - 2 * width) * (1.0 - 2 * width);
         t.add({num(width, "%.3f"), num(area, "%.2f"), num(st.wallSeconds, "%.3f"),
                num(layer, "%.4f"), width > 0 ? num(layer / area, "%.4f") : Cell(""),
+               c.follow ? num(follow, "%.4f") : Cell(""),
                num(stateMemoryMB(sim.state()), "%.0f")});
     }
 }

@@ -5,6 +5,7 @@
 #include <spindrift/Render.h>
 #include <spindrift/Report.h>
 
+#include "core/Window.h"
 #include "io/FrameWriter.h"
 
 #include <chrono>
@@ -21,16 +22,17 @@ namespace {
 
 /// The preview camera: one for the whole run, so the previews read as motion; it looks 25
 /// degrees down, turned 30 degrees toward +x, at the domain's centre, from where the domain's
-/// bounding sphere fills the view.
-RenderCamera previewCamera(const DomainSpec& d, const OutputSpec& out)
+/// bounding sphere fills the view. With domain.follow the camera moves with the window by
+/// @a offset (m), the window's displacement from the scene's domain.
+RenderCamera previewCamera(const DomainSpec& d, const OutputSpec& out, const Vec3& offset)
 {
     RenderCamera cam;
     cam.given = true;
     if (out.previewCameraGiven) {
         cam.fovDegrees = out.previewFov;
         for (int a = 0; a < 3; ++a) {
-            cam.eye[a] = out.previewEye[a];
-            cam.target[a] = out.previewTarget[a];
+            cam.eye[a] = out.previewEye[a] + offset[a];
+            cam.target[a] = out.previewTarget[a] + offset[a];
         }
         return cam;
     }
@@ -48,8 +50,8 @@ RenderCamera previewCamera(const DomainSpec& d, const OutputSpec& out)
     const double dir[3] = {std::sin(yaw) * std::cos(pitch), std::sin(pitch),
                            std::cos(yaw) * std::cos(pitch)};
     for (int a = 0; a < 3; ++a) {
-        cam.target[a] = centre[a];
-        cam.eye[a] = centre[a] + dist * dir[a];
+        cam.target[a] = centre[a] + offset[a];
+        cam.eye[a] = centre[a] + dist * dir[a] + offset[a];
     }
     return cam;
 }
@@ -125,12 +127,14 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
         const VdbFileCopy checkpoint = copyCheckpoint(scene, sim->state(), scene.output.dir);
         if (scene.output.mesh != OutputSpec::Mesh::None)
             writeSurfaceMesh(scene, sim->state(), scene.output.dir);
-        writer.submit([&, cache, checkpoint, stats, frame] {
+        const Window window = windowOf(sim->state());
+        const Vec3 offset{window.min[0] - scene.domain.min[0], 0, window.min[2] - scene.domain.min[2]};
+        writer.submit([&, cache, checkpoint, stats, frame, offset] {
             cache.write();
             checkpoint.write();
             if (scene.output.preview && scene.wantsChannel("surface"))
                 renderFramePreview(cache.path(), previewPath(scene, frame),
-                                   previewCamera(scene.domain, scene.output), 480, 270);
+                                   previewCamera(scene.domain, scene.output, offset), 480, 270);
             report.addFrame(stats);
             report.write();
             if (options.onFrame) {

@@ -6,6 +6,7 @@
 
 #include "core/Fields.h"
 #include "core/SolidExtension.h"
+#include "core/Window.h"
 #include "levelset/Normalize.h"
 
 #include <spindrift/Assets.h>
@@ -304,6 +305,16 @@ ColliderSet::ColliderSet(const Scene& scene, const math::Transform& xform)
 }
 
 ColliderSet::~ColliderSet() = default;
+
+void ColliderSet::moveWindow(const Coord& delta, const math::Transform& xform)
+{
+    mXform = xform.copy();
+    if (mStatic) shiftIndexSpace(*mStatic, delta, xform);
+    for (auto& m : mMoving) {
+        if (m->base) shiftIndexSpace(*m->base, delta, xform);
+        for (auto& [n, g] : m->frames) shiftIndexSpace(*g, delta, xform);
+    }
+}
 
 FloatGrid::Ptr ColliderSet::levelSetAt(Moving& m, double t, Vec3fGrid::Ptr& velocity)
 {

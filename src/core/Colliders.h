@@ -67,6 +67,9 @@ public:
     /// Set @a s.collider to the colliders at time @a t and, if any moves,
     /// @a s.colliderVelocity to the solid's face velocities on their band.
     void place(SimState& s, double t);
+    /// The window moved @a delta cells (domain.follow) and now has transform @a xform: the
+    /// shapes held in index space move with it.
+    void moveWindow(const openvdb::Coord& delta, const openvdb::math::Transform& xform);
 
 private:
     struct Moving;

@@ -295,7 +295,7 @@ VdbFileCopy copyFrame(const Scene& scene, const SimState& state, const std::stri
     }
     if (scene.output.farField.enabled()) {
         auto copy = std::make_shared<const Scene>(scene);
-        const Window window{scene.domain.min, scene.domain.max};
+        const Window window = windowOf(state);
         grids.addLate([copy, window, t = state.time, frame = state.frame] {
             return farFieldGrids(*copy, window, t, frame);
         });
@@ -348,6 +348,8 @@ VdbFileCopy copyCheckpoint(const Scene& scene, const SimState& state, const std:
     meta.insertMeta("source_carry", StringMetadata(carry));
     meta.insertMeta("cells", Vec3IMetadata(Vec3i(state.cells.x(), state.cells.y(),
                                                  state.cells.z())));
+    meta.insertMeta("window_shift", Vec3IMetadata(Vec3i(state.shift.x(), state.shift.y(),
+                                                        state.shift.z())));
     // Uncompressed: the checkpoint is one file, rewritten every frame, read only to resume,
     // and its LZ4 was most of a frame's writing (peer64's whole run -4.5 % without it, the
     // file 2.4x larger: 48 MB against 20).
@@ -377,6 +379,8 @@ SimState readCheckpoint(const Scene& scene, const std::string& dir)
     s.time = meta->metaValue<double>("time");
     const Vec3i c = meta->metaValue<Vec3i>("cells");
     s.cells = Coord(c[0], c[1], c[2]);
+    if (auto m = meta->getMetadata<Vec3IMetadata>("window_shift"))
+        s.shift = Coord(m->value()[0], m->value()[1], m->value()[2]);
     s.surface = gridPtrCast<FloatGrid>(file.readGrid("surface"));
     s.velocity = gridPtrCast<Vec3fGrid>(file.readGrid("vel_mac"));
     if (file.hasGrid("pressure")) s.pressure = gridPtrCast<FloatGrid>(file.readGrid("pressure"));

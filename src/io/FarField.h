@@ -14,16 +14,9 @@
 /// size, cell centres at window.min + (ijk + 0.5) voxel_size, like the simulation's grids.
 #pragma once
 
-#include <spindrift/Scene.h>
-
-#include <openvdb/openvdb.h>
+#include "core/Window.h"
 
 namespace spindrift {
-
-/// The simulated window: the world box the domain's cells cover.
-struct Window {
-    Vec3 min, max;
-};
 
 /// The far field's level set `ocean` at time @a t. Needs an ocean in liquid.initial.
 openvdb::FloatGrid::Ptr farFieldOcean(const Scene& scene, const Window& window, double t);

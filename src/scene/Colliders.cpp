@@ -69,31 +69,6 @@ namespace scenejson {
 
 namespace {
 
-template<std::size_t N>
-std::vector<std::array<double, N>> parseKeys(const std::string& path, const Json* list,
-                                             const char* layout)
-{
-    std::vector<std::array<double, N>> keys;
-    if (!list) return keys;
-    const std::string expected = std::string("expected an array of ") + layout + " keys";
-    if (!list->is_array() || list->empty()) failValue(path, expected, list ? *list : Json());
-    for (std::size_t i = 0; i < list->size(); ++i) {
-        const Json& k = (*list)[i];
-        const std::string p = element(path, i);
-        if (!k.is_array() || k.size() != N) failValue(p, std::string("expected ") + layout, k);
-        std::array<double, N> key{};
-        for (std::size_t c = 0; c < N; ++c) {
-            if (!k[c].is_number()) failValue(p, std::string("expected ") + layout, k);
-            key[c] = k[c].get<double>();
-        }
-        if (!keys.empty() && !(key[0] > keys.back()[0]))
-            failValue(p, "times must increase (previous key at t = " +
-                             formatNumber(keys.back()[0]) + ")", k);
-        keys.push_back(key);
-    }
-    return keys;
-}
-
 RigidMotion parseMotion(const std::string& path, const Json& collider)
 {
     const Json& j = getObject(path, collider, "motion", {"translate", "rotate", "pivot"});
@@ -121,7 +96,11 @@ std::vector<ShapeSpec> parseColliders(const Json* list, const fs::path& baseDir)
     for (std::size_t i = 0; i < list->size(); ++i) {
         const std::string p = element(path, i);
         const Json& j = (*list)[i];
-        ShapeSpec s = parseShape(p, j, baseDir, {"motion", "start_frame"});
+        ShapeSpec s = parseShape(p, j, baseDir, {"motion", "start_frame", "name"});
+        s.name = getString(p, j, "name", "");
+        for (const ShapeSpec& other : colliders)
+            if (!s.name.empty() && other.name == s.name)
+                failValue(child(p, "name"), "already names " + other.jsonPath, Json(s.name));
         s.motion = parseMotion(p, j);
         if (find(j, "motion") && s.motion.empty())
             fail(child(p, "motion"), "give \"translate\" or \"rotate\" keys");
@@ -154,6 +133,7 @@ Json collidersToJson(const std::vector<ShapeSpec>& colliders)
             j["motion"] = m;
         }
         if (s.isSequence()) j["start_frame"] = s.startFrame;
+        if (!s.name.empty()) j["name"] = s.name;
         list.push_back(j);
     }
     return list;

@@ -15,7 +15,7 @@ constexpr int kMinCellsPerAxis = 4;
 DomainSpec parseDomain(const Json& root)
 {
     const std::string path = "domain";
-    const Json& j = getObject("", root, path, {"min", "max", "voxel_size", "boundary"});
+    const Json& j = getObject("", root, path, {"min", "max", "voxel_size", "boundary", "follow"});
     DomainSpec d;
     d.min = getVec3(path, j, "min", d.min);
     d.max = getVec3(path, j, "max", d.max);
@@ -25,6 +25,16 @@ DomainSpec parseDomain(const Json& root)
     for (int s = 0; s < 6; ++s) {
         d.boundary[s] =
             getEnum(child(path, "boundary"), b, sides[s], d.boundary[s], kBoundaryNames);
+    }
+    if (find(j, "follow")) {
+        const std::string fp = child(path, "follow");
+        const Json& f = getObject(path, j, "follow", {"translate", "collider"});
+        d.follow.translate = parseKeys<4>(child(fp, "translate"), find(f, "translate"), "[t, x, y, z]");
+        d.follow.collider = getString(fp, f, "collider", "");
+        if (find(f, "collider") && d.follow.collider.empty())
+            failValue(child(fp, "collider"), "expected a collider's name", *find(f, "collider"));
+        if (d.follow.translate.empty() == d.follow.collider.empty())
+            fail(fp, "give either \"translate\" keys or a \"collider\" name");
     }
     checkBox(path, d.min, d.max);
     for (int a = 0; a < 3; ++a) {
@@ -100,7 +110,10 @@ Json domainToJson(const DomainSpec& d)
 {
     Json boundary;
     for (int s = 0; s < 6; ++s) boundary[kSideNames[s]] = nameOf(d.boundary[s], kBoundaryNames);
-    return {{"min", d.min}, {"max", d.max}, {"voxel_size", d.voxelSize}, {"boundary", boundary}};
+    Json j{{"min", d.min}, {"max", d.max}, {"voxel_size", d.voxelSize}, {"boundary", boundary}};
+    if (!d.follow.translate.empty()) j["follow"] = {{"translate", d.follow.translate}};
+    if (!d.follow.collider.empty()) j["follow"] = {{"collider", d.follow.collider}};
+    return j;
 }
 
 Json timeToJson(const TimeSpec& t)

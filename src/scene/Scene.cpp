@@ -51,6 +51,18 @@ Scene parseTree(const Json& root, const std::string& baseDir)
     scene.liquid = parseLiquid(root, base);
     resolveOceans(scene.liquid, scene.domain, scene.physics);
     scene.colliders = parseColliders(find(root, "colliders"), base);
+    if (const std::string& name = scene.domain.follow.collider; !name.empty()) {
+        const auto c = std::find_if(scene.colliders.begin(), scene.colliders.end(),
+                                    [&](const ShapeSpec& s) { return s.name == name; });
+        if (c == scene.colliders.end())
+            failValue("domain.follow.collider", "the name of a collider (colliders[].name)",
+                      Json(name));
+        if (c->isSequence() || !c->moves())
+            failValue("domain.follow.collider",
+                      "a collider with a \"motion\" or a \"velocity\" (" + c->jsonPath +
+                          (c->isSequence() ? " is a file sequence" : " does not move") + ")",
+                      Json(name));
+    }
     scene.spray = parseSpray(root, base);
     // Coupled spray is born from removed negative markers: each stands for the liquid a band
     // cell's markers share, so the SPH target follows the marker density (3/4 of the markers

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -189,6 +190,32 @@ E getEnum(const std::string& path, const Json& obj, const std::string& key, E de
     return v ? toEnum(child(path, key), *v, table) : def;
 }
 
+
+/// Keyframes [[t, ...], ...] of N numbers each, times increasing; empty if @a list is null.
+template<std::size_t N>
+std::vector<std::array<double, N>> parseKeys(const std::string& path, const Json* list,
+                                             const char* layout)
+{
+    std::vector<std::array<double, N>> keys;
+    if (!list) return keys;
+    const std::string expected = std::string("expected an array of ") + layout + " keys";
+    if (!list->is_array() || list->empty()) failValue(path, expected, list ? *list : Json());
+    for (std::size_t i = 0; i < list->size(); ++i) {
+        const Json& k = (*list)[i];
+        const std::string p = element(path, i);
+        if (!k.is_array() || k.size() != N) failValue(p, std::string("expected ") + layout, k);
+        std::array<double, N> key{};
+        for (std::size_t c = 0; c < N; ++c) {
+            if (!k[c].is_number()) failValue(p, std::string("expected ") + layout, k);
+            key[c] = k[c].get<double>();
+        }
+        if (!keys.empty() && !(key[0] > keys.back()[0]))
+            failValue(p, "times must increase (previous key at t = " +
+                             formatNumber(keys.back()[0]) + ")", k);
+        keys.push_back(key);
+    }
+    return keys;
+}
 
 // Scene sections: each reads its part of the file and writes it back with every default filled in.
 DomainSpec parseDomain(const Json& root);

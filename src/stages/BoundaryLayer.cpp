@@ -18,6 +18,7 @@
 #include "core/Fields.h"
 #include "core/Ocean.h"
 #include "core/RelaxationZone.h"
+#include "core/Window.h"
 #include "stages/Stage.h"
 
 #include <openvdb/tree/LeafManager.h>
@@ -47,6 +48,9 @@ public:
 
     void run(SimState& s, StepContext& ctx) override
     {
+        const Window window = windowOf(s); // domain.follow moves it
+        mMin = window.min;
+        mMax = window.max;
         const double t = s.time + ctx.dt;
         const double rate = 1.0 - std::exp(-ctx.dt / mSpec.timeConstant);
         const CoordBBox region = layerCells(s);

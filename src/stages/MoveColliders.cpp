@@ -17,13 +17,21 @@ public:
 
     void run(SimState& s, StepContext& ctx) override
     {
-        if (!mColliders) mColliders = std::make_unique<ColliderSet>(mScene, *s.xform);
+        if (!mColliders) {
+            mColliders = std::make_unique<ColliderSet>(mScene, *s.xform);
+            mShift = s.shift;
+        }
+        if (s.shift != mShift) { // domain.follow moved the window
+            mColliders->moveWindow(s.shift - mShift, *s.xform);
+            mShift = s.shift;
+        }
         mColliders->place(s, s.time + ctx.dt);
     }
 
 private:
     const Scene& mScene;
     std::unique_ptr<ColliderSet> mColliders; ///< loaded on first use (assets, sequence frames)
+    openvdb::Coord mShift{0, 0, 0};          ///< the window's shift mColliders is placed in
 };
 
 } // namespace

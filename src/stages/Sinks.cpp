@@ -30,6 +30,10 @@ public:
     void run(SimState& s, StepContext& ctx) override
     {
         const auto& sinks = mScene.liquid.sinks;
+        if (s.shift != mShift) { // domain.follow moved the window: the shapes stay in the world
+            mShapes.clear();
+            mShift = s.shift;
+        }
         if (mShapes.empty())
             for (const auto& sink : sinks)
                 mShapes.push_back(shapeToLevelSet(sink.shape, *s.xform, kLevelSetHalfWidth));
@@ -75,6 +79,7 @@ private:
 
     const Scene& mScene;
     std::vector<FloatGrid::Ptr> mShapes;
+    openvdb::Coord mShift{0, 0, 0}; ///< the window's shift the shapes are rasterised in
 };
 
 } // namespace

@@ -35,6 +35,11 @@ public:
     void run(SimState& s, StepContext& ctx) override
     {
         const auto& sources = mScene.liquid.sources;
+        if (s.shift != mShift) { // domain.follow moved the window: the shapes stay in the world
+            mShapes.clear();
+            mFlux.clear();
+            mShift = s.shift;
+        }
         if (mShapes.empty())
             for (const auto& src : sources) {
                 mShapes.push_back(shapeToLevelSet(src.shape, *s.xform, 3.0f));
@@ -182,6 +187,7 @@ private:
     const Scene& mScene;
     std::vector<FloatGrid::Ptr> mShapes;
     std::vector<double> mFlux; ///< per source: Q (m^3/s), 0 for still sources
+    openvdb::Coord mShift{0, 0, 0}; ///< the window's shift the shapes are rasterised in
 };
 
 } // namespace

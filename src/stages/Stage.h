@@ -30,6 +30,8 @@ public:
 
 /// Moving colliders placed at the substep's end time (stages/MoveColliders.cpp).
 std::unique_ptr<Stage> makeMoveCollidersStage(const Scene& scene);
+/// domain.follow: moves the window with its target (first in the substep).
+std::unique_ptr<Stage> makeFollowWindowStage(const Scene& scene);
 std::unique_ptr<Stage> makeAdvectStage(const Scene& scene);
 std::unique_ptr<Stage> makeForcesStage(const Scene& scene);
 std::unique_ptr<Stage> makeWallFrictionStage(const Scene& scene);
