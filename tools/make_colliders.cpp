@@ -12,6 +12,10 @@
 ///             frame at 24 fps: 20 degrees * sin(2 pi t / 1.2 s) about a hinge on the floor;
 ///   rock.obj  a lumpy closed rock mesh (an icosphere with a fixed bump pattern), written as a
 ///             mesh for the solver's mesh reader.
+/// For boat_wake.json:
+///   hull.obj  a 1.6 m boat hull, 0.4 m beam, 0.35 m deep: parallel-sided aft, its waterlines
+///             narrowing to a point and its keel rising toward the bow, round-bilged sections;
+///             stern at x = 0, keel at y = 0, centreline z = 0 (the scene's motion places it).
 ///
 /// Usage: make_colliders OUT_DIR
 #include <openvdb/openvdb.h>
@@ -26,6 +30,7 @@
 
 namespace {
 
+using openvdb::Index;
 using openvdb::Vec3I;
 using openvdb::Vec3s;
 using openvdb::Vec4I;
@@ -138,10 +143,48 @@ Mesh rock(const openvdb::Vec3d& c, double r, int levels)
     return m;
 }
 
-bool writeObj(const Mesh& m, const std::string& path)
+/// The hull: stations along x, each a half-ellipse section under a flat deck; quads between
+/// stations, the transom and the bow closed by fans (the bow's section is a vertical line).
+Mesh hull(double length, double beam, double depth)
+{
+    Mesh m;
+    const int stations = 32, around = 16; // points per section: around + 1, deck edge to deck edge
+    for (int i = 0; i <= stations; ++i) {
+        const double s = double(i) / stations, x = s * length;
+        const double f = s > 0.65 ? (s - 0.65) / 0.35 : 0.0; // 0 aft, 1 at the bow
+        const double half = 0.5 * beam * (1 - f * f);
+        const double keel = 0.6 * depth * f * f;
+        for (int j = 0; j <= around; ++j) {
+            const double phi = M_PI * j / around;
+            m.points.emplace_back(float(x), float(depth - (depth - keel) * std::sin(phi)),
+                                  float(-half * std::cos(phi)));
+        }
+    }
+    const int ring = around + 1;
+    auto at = [&](int i, int j) { return Index(i * ring + (j % ring)); };
+    for (int i = 0; i < stations; ++i)
+        for (int j = 0; j < ring; ++j) { // j = around -> 0: the deck's edge
+            const Index a = at(i, j), b = at(i + 1, j), c = at(i + 1, j + 1), d = at(i, j + 1);
+            m.triangles.emplace_back(a, b, c);
+            m.triangles.emplace_back(a, c, d);
+        }
+    for (int end : {0, stations}) { // transom and bow: fans from the section's centroid
+        Vec3s c(0.0f);
+        for (int j = 0; j < ring; ++j) c += m.points[at(end, j)];
+        m.points.push_back(c / float(ring));
+        const Index centre = Index(m.points.size() - 1);
+        for (int j = 0; j < ring; ++j) {
+            if (end == 0) m.triangles.emplace_back(centre, at(end, j + 1), at(end, j));
+            else m.triangles.emplace_back(centre, at(end, j), at(end, j + 1));
+        }
+    }
+    return m;
+}
+
+bool writeObj(const Mesh& m, const std::string& path, const char* what)
 {
     std::ofstream out(path);
-    out << "# rock for scenes/paddle_rock.json, written by make_colliders\n";
+    out << "# " << what << ", written by make_colliders\n";
     for (const Vec3s& p : m.points) out << "v " << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
     for (const Vec3I& t : m.triangles) out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
     if (!out) {
@@ -194,6 +237,8 @@ int main(int argc, char** argv)
         ok = write(rotatedBox({1.3, 0.25, 0.3}, {0.02, 0.25, 0.36}, angle, {1.3, 0.0, 0.3}),
                    "flap", dir + name, 0.02);
     }
-    ok = ok && writeObj(rock({0.8, 0.08, 0.3}, 0.13, 3), dir + "/rock.obj");
+    ok = ok && writeObj(rock({0.8, 0.08, 0.3}, 0.13, 3), dir + "/rock.obj",
+                        "rock for scenes/paddle_rock.json");
+    ok = ok && writeObj(hull(1.6, 0.4, 0.35), dir + "/hull.obj", "hull for scenes/boat_wake.json");
     return ok ? 0 : 1;
 }
