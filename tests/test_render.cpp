@@ -10,6 +10,7 @@
 #include "io/Png.h"
 
 #include <openvdb/io/File.h>
+#include <openvdb/tools/Composite.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include <gtest/gtest.h>
@@ -376,4 +377,46 @@ TEST(Render, CliRendersWithoutASceneAndRefusesBadInputWithExitTwo)
     EXPECT_NE(out.find("--frames"), std::string::npos) << out;
     EXPECT_EQ(runCli({"render", cache, "--camera", "1,2,3"}, out, dir.path), 2);
     EXPECT_NE(out.find("--camera"), std::string::npos) << out;
+}
+
+TEST(Render, FarFieldSeaShowsWhereTheWindowMaskIsUnderOneHalf)
+{
+    // Surface spheres (r 0.15) at x = -0.5 and +0.5; `ocean` spheres (r 0.25) at the same
+    // places; `window_mask` 1 over x < 0 (the window), 0 beyond. The picture must show the
+    // surface's small disc on the left and the sea's large one on the right; without the mask
+    // the sea is not drawn.
+    TempDir dir("render");
+    auto surface = sphere({-0.5f, 0.4f, 0.0f}, 0.15f);
+    openvdb::tools::csgUnion(*surface, *sphere({0.5f, 0.4f, 0.0f}, 0.15f));
+    auto ocean = sphere({-0.5f, 0.4f, 0.0f}, 0.25f);
+    openvdb::tools::csgUnion(*ocean, *sphere({0.5f, 0.4f, 0.0f}, 0.25f));
+    ocean->setName("ocean");
+    auto mask = openvdb::FloatGrid::create(0.0f);
+    mask->setTransform(openvdb::math::Transform::createLinearTransform(kDx));
+    mask->tree().sparseFill(openvdb::CoordBBox(openvdb::Coord(-60, -10, -30),
+                                               openvdb::Coord(-1, 50, 30)), 1.0f, true);
+    mask->setName("window_mask");
+    mask->setGridClass(openvdb::GRID_FOG_VOLUME);
+    const std::string with = (dir.path / "sea.0001.vdb").string();
+    const std::string without = (dir.path / "nomask.0001.vdb").string();
+    writeVdb(with, {surface, ocean, mask});
+    writeVdb(without, {surface, ocean});
+
+    // Liquid pixels across the row through the spheres' centres, left and right of the middle.
+    auto widths = [&](const Image& im) {
+        double x, y;
+        project({0.0, 0.4, 0.0}, x, y);
+        const int row = int(y);
+        std::pair<int, int> w{0, 0};
+        for (int i = 0; i < kW; ++i)
+            if (isLiquid(im.at(i, row))) (i < kW / 2 ? w.first : w.second)++;
+        return w;
+    };
+    const double pixelsPerRadius = 1.0 / 4.0 / std::tan(20.0 * M_PI / 180.0) * 0.5 * kW;
+    const auto [left, right] = widths(renderFrameImage(with, axisCamera(), kW, kH));
+    EXPECT_NEAR(left, 2 * 0.15 * pixelsPerRadius, 3.0);
+    EXPECT_NEAR(right, 2 * 0.25 * pixelsPerRadius, 3.0);
+    const auto [left0, right0] = widths(renderFrameImage(without, axisCamera(), kW, kH));
+    EXPECT_NEAR(left0, 2 * 0.15 * pixelsPerRadius, 3.0);
+    EXPECT_NEAR(right0, 2 * 0.15 * pixelsPerRadius, 3.0);
 }

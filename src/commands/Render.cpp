@@ -16,6 +16,7 @@
 
 #include <openvdb/io/File.h>
 #include <openvdb/points/PointDataGrid.h>
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/RayIntersector.h>
 #include <openvdb/tools/RayTracer.h>
 
@@ -33,6 +34,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 
 namespace spindrift {
 
@@ -139,6 +141,9 @@ struct Splat {
 struct Frame {
     FloatGrid::Ptr surface;
     FloatGrid::Ptr collider;  ///< the `collider` channel when cached (drawn as grey stone)
+    /// output.far_field: the sea around the window and the mask that picks it (both or none).
+    FloatGrid::Ptr ocean, mask;
+    Vec3d windowMin{0.0}; ///< the file's `window_min` (domain.follow moves it), else zero
     std::vector<Splat> points;
 };
 
@@ -186,6 +191,7 @@ Frame readFrameGrids(const std::string& path, bool withPoints)
         throw InputError("render: " + path + " has no \"surface\" grid (the cache needs the "
                          "surface channel)");
     f.surface = gridPtrCast<FloatGrid>(file.readGrid("surface"));
+    if (auto m = file.getMetadata()->getMetadata<Vec3DMetadata>("window_min")) f.windowMin = m->value();
     if (!f.surface)
         throw InputError("render: " + path + ": \"surface\" is not a float grid");
     if (f.surface->getGridClass() != GRID_LEVEL_SET || !(f.surface->background() > 0.0f))
@@ -197,6 +203,15 @@ Frame readFrameGrids(const std::string& path, bool withPoints)
         if (f.collider && (f.collider->getGridClass() != GRID_LEVEL_SET || f.collider->empty() ||
                            !f.collider->hasUniformVoxels()))
             f.collider.reset();
+    }
+    if (file.hasGrid("ocean") && file.hasGrid("window_mask")) {
+        f.ocean = gridPtrCast<FloatGrid>(file.readGrid("ocean"));
+        f.mask = gridPtrCast<FloatGrid>(file.readGrid("window_mask"));
+        if (!f.ocean || !f.mask || f.ocean->getGridClass() != GRID_LEVEL_SET || f.ocean->empty() ||
+            !f.ocean->hasUniformVoxels()) {
+            f.ocean.reset();
+            f.mask.reset();
+        }
     }
     if (withPoints) {
         readPoints(file, "bubbles", PointKind::Bubble, f.points);
@@ -400,7 +415,9 @@ void putPixel(Image& image, int x, int y, const Rgb& c)
         p[a] = uint8_t(std::lround(255.0 * std::clamp(c[a], 0.0, 1.0)));
 }
 
-/// Ray trace the surface and floor, then splat the points depth tested against them.
+/// Ray trace the surface and floor, then splat the points depth tested against them. With a far
+/// field, the sea shows where `window_mask` is under one half and the simulated surface where it
+/// is over: one sea, its seam inside the boundary layers, where the two agree.
 Image renderView(const Frame& frame, const View& view, const Floor& floor)
 {
     using Intersector = tools::LevelSetRayIntersector<FloatGrid>;
@@ -414,18 +431,25 @@ Image renderView(const Frame& frame, const View& view, const Floor& floor)
     assert((camera.getRay(size_t(W / 2), size_t(H / 2), W % 2 ? 0.5 : 0.0, H % 2 ? 0.5 : 0.0)
                 .dir() + view.back).length() < 1e-6);
 
-    std::unique_ptr<Intersector> master, solidMaster;
+    std::unique_ptr<Intersector> master, solidMaster, seaMaster;
     if (frame.surface && !frame.surface->empty())
         master = std::make_unique<Intersector>(*frame.surface);
     if (frame.collider) solidMaster = std::make_unique<Intersector>(*frame.collider);
+    if (frame.ocean) seaMaster = std::make_unique<Intersector>(*frame.ocean);
     const Vec3d light = (view.back + 0.9 * view.camUp + 0.3 * view.right).unit();
 
     Image image(W, H);
     std::vector<double> depth(size_t(W) * size_t(H), std::numeric_limits<double>::infinity());
     tbb::parallel_for(tbb::blocked_range<int>(0, H), [&](const tbb::blocked_range<int>& rows) {
-        std::unique_ptr<Intersector> inter, solid;
+        std::unique_ptr<Intersector> inter, solid, sea;
         if (master) inter = std::make_unique<Intersector>(*master);  // one accessor per task
         if (solidMaster) solid = std::make_unique<Intersector>(*solidMaster);
+        if (seaMaster) sea = std::make_unique<Intersector>(*seaMaster);
+        std::optional<FloatGrid::ConstAccessor> mask;
+        if (frame.mask) mask.emplace(frame.mask->getConstAccessor());
+        auto simulated = [&](const Vec3d& p) { // the window's share of the sea at p
+            return !mask || tools::BoxSampler::sample(*mask, frame.mask->worldToIndex(p)) >= 0.5;
+        };
         for (int j = rows.begin(); j < rows.end(); ++j) {
             const Rgb bg = background(view, j);
             for (int i = 0; i < W; ++i) {
@@ -434,7 +458,13 @@ Image renderView(const Frame& frame, const View& view, const Floor& floor)
                 double t = std::numeric_limits<double>::infinity();
                 Rgb c = bg;
                 Vec3d hit, normal;
-                if (inter && inter->intersectsWS(ray, hit, normal) && normal.isFinite()) {
+                if (inter && inter->intersectsWS(ray, hit, normal) && normal.isFinite() &&
+                    simulated(hit)) {
+                    t = (hit - view.eye).length();
+                    c = shadeLiquid(normal, -dir, light);
+                }
+                if (sea && sea->intersectsWS(ray, hit, normal) && normal.isFinite() &&
+                    !simulated(hit) && (hit - view.eye).length() < t) {
                     t = (hit - view.eye).length();
                     c = shadeLiquid(normal, -dir, light);
                 }
@@ -628,20 +658,36 @@ RenderResult runRender(const RenderOptions& options)
     if (ec) throw InputError("render: cannot create " + result.outDir + " (" + ec.message() + ")");
 
     // One camera and floor for the run, so the contact sheet reads as motion: the union of the
-    // liquid over the rendered frames. This pass also checks every frame before any PNG.
+    // liquid over the rendered frames. This pass also checks every frame before any PNG. A
+    // window that follows a target (domain.follow) takes the camera with it: each frame's liquid
+    // and view are placed by its window's offset from the first rendered frame's.
     BBoxd box;
     bool haveLiquid = false;
+    std::vector<Vec3d> offset;
+    Vec3d firstWindow(0.0);
     for (int f : frames) {
         const Frame frame = readFrame(framePath(options.cacheDir, cache.name, f), false);
+        offset.push_back(offset.empty() ? Vec3d(0.0) : frame.windowMin - firstWindow);
+        if (offset.size() == 1) firstWindow = frame.windowMin;
         BBoxd b;
-        if (liquidBounds(*frame.surface, b)) expandBox(box, haveLiquid, b);
+        if (liquidBounds(*frame.surface, b)) {
+            b.translate(-offset.back());
+            expandBox(box, haveLiquid, b);
+        }
     }
     if (!haveLiquid) box = BBoxd(Vec3d(0.0), Vec3d(1.0));
     const int W = options.width, H = options.height;
-    const View view(options.camera.given ? options.camera
-                                         : autoCamera(box, W, H, options.camera.fovDegrees),
-                    W, H);
-    const Floor floor = makeFloor(haveLiquid, box, view);
+    const RenderCamera camera =
+        options.camera.given ? options.camera : autoCamera(box, W, H, options.camera.fovDegrees);
+    auto viewAt = [&](const Vec3d& o) {
+        RenderCamera c = camera;
+        for (int a = 0; a < 3; ++a) {
+            c.eye[a] += o[a];
+            c.target[a] += o[a];
+        }
+        return View(c, W, H);
+    };
+    const Floor floor = makeFloor(haveLiquid, box, viewAt(Vec3d(0.0)));
 
     const int thumbH = std::max(1, int(std::lround(double(kThumbWidth) * H / W)));
     std::vector<Image> thumbs;
@@ -650,7 +696,7 @@ RenderResult runRender(const RenderOptions& options)
         if (options.interrupt && options.interrupt->load()) throw Interrupted();
         const Frame frame = readFrame(framePath(options.cacheDir, cache.name, frames[size_t(k)]),
                                       true);
-        const Image image = renderView(frame, view, floor);
+        const Image image = renderView(frame, viewAt(offset[size_t(k)]), floor);
         const std::string png = pngPath(result.outDir, cache.name, frames[size_t(k)]);
         writePng(png, image);
         thumbs.push_back(thumbnail(image, kThumbWidth, thumbH));

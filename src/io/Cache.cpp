@@ -92,6 +92,9 @@ MetaMap fileMetadata(const Scene& scene, const SimState& state)
     meta.insertMeta("voxel_size", DoubleMetadata(state.voxelSize()));
     meta.insertMeta("solver_version", StringMetadata(std::string("spindrift ") + version()));
     meta.insertMeta("scene_name", StringMetadata(scene.name));
+    // The world corner of the domain's cells: domain.min, or where domain.follow moved it.
+    const Window w = windowOf(state);
+    meta.insertMeta("window_min", Vec3DMetadata(Vec3d(w.min[0], w.min[1], w.min[2])));
     return meta;
 }
 
