@@ -154,7 +154,8 @@ const Corpus& corpus()
               "positions", "particles_per_cell", "target_density", "density_targeting",
               "surface_emission", "speed", "reincorporation", "conversion", "foam_lifetime",
               "coarsening", "max_particles", "channels", "compression", "half", "mesh", "preview",
-              "preview_camera", "eye", "target", "fov", "frames", "fps", "zz_unknown"})
+              "preview_camera", "eye", "target", "fov", "frames", "fps", "follow", "collider",
+              "far_field", "extent", "zz_unknown"})
             keys.insert(k);
         out.keys.assign(keys.begin(), keys.end());
         out.strings.assign(strings.begin(), strings.end());

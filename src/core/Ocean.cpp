@@ -52,108 +52,108 @@ OceanField::OceanField(const OceanSpec& spec) : mSpec(spec), mDepth(spec.level -
 
 double OceanField::celerity(std::size_t i) const { return mWaves.at(i).c; }
 
-double OceanField::elevation(double x, double z, double t) const
+std::array<double, 3> OceanField::surface(double x, double z, double t) const
 {
-    double eta = 0;
+    std::array<double, 3> r{0, 0, 0}; // eta, d eta / dx, d eta / dz
     for (const Wave& w : mWaves) {
         if (w.sea) {
-            eta += w.sea->elevation(x, z, t);
+            const auto d = w.sea->surface(x, z, t);
+            for (int i = 0; i < 3; ++i) r[i] += d[i];
             continue;
         }
         const double s = along(w, x, z);
+        double eta = 0, dEta = 0; // along the wave's direction
         if (w.spec.type == WaveSpec::Type::Solitary) {
-            eta += w.spec.height * sech2(w.k * (s - w.spec.x0 - w.c * t));
-            continue;
+            const double arg = w.k * (s - w.spec.x0 - w.c * t);
+            eta = w.spec.height * sech2(arg);
+            dEta = -2.0 * w.k * eta * std::tanh(arg);
+        } else {
+            const double a = 0.5 * w.spec.height, theta = w.k * s - w.omega * t + w.spec.phase;
+            eta = a * std::cos(theta);
+            dEta = -a * w.k * std::sin(theta);
+            if (w.spec.type == WaveSpec::Type::Stokes) {
+                const double kh = std::min(w.k * mDepth, kDeep), sh = std::sinh(kh);
+                const double b = w.k * a * a / 4.0 * std::cosh(kh) * (2.0 + std::cosh(2 * kh)) /
+                                 (sh * sh * sh);
+                eta += b * std::cos(2 * theta);
+                dEta -= b * 2 * w.k * std::sin(2 * theta);
+            }
         }
-        const double a = 0.5 * w.spec.height, theta = w.k * s - w.omega * t + w.spec.phase;
-        eta += a * std::cos(theta);
-        if (w.spec.type == WaveSpec::Type::Stokes) {
-            const double kh = std::min(w.k * mDepth, kDeep), sh = std::sinh(kh);
-            eta += w.k * a * a / 4.0 * std::cosh(kh) * (2.0 + std::cosh(2 * kh)) / (sh * sh * sh) *
-                   std::cos(2 * theta);
-        }
+        r[0] += eta;
+        r[1] += dEta * w.dirX;
+        r[2] += dEta * w.dirZ;
     }
-    return eta;
+    return r;
 }
+
+double OceanField::elevation(double x, double z, double t) const { return surface(x, z, t)[0]; }
 
 std::array<double, 2> OceanField::slope(double x, double z, double t) const
 {
-    double along_ = 0;
-    std::array<double, 2> g{0, 0};
+    const auto r = surface(x, z, t);
+    return {r[1], r[2]};
+}
+
+double OceanField::velocity(const Vec3& p, double t, int axis) const
+{
+    double u = 0;
     for (const Wave& w : mWaves) {
         if (w.sea) {
-            const auto d = w.sea->slope(x, z, t);
-            g[0] += d[0];
-            g[1] += d[1];
+            u += w.sea->velocity(p[0], p[1] - mSpec.level, p[2], t, axis);
             continue;
         }
-        const double s = along(w, x, z);
-        if (w.spec.type == WaveSpec::Type::Solitary) {
-            const double arg = w.k * (s - w.spec.x0 - w.c * t);
-            along_ = -2.0 * w.k * w.spec.height * sech2(arg) * std::tanh(arg);
-        } else {
-            const double a = 0.5 * w.spec.height, theta = w.k * s - w.omega * t + w.spec.phase;
-            along_ = -a * w.k * std::sin(theta);
-            if (w.spec.type == WaveSpec::Type::Stokes) {
-                const double kh = std::min(w.k * mDepth, kDeep), sh = std::sinh(kh);
-                along_ -= w.k * a * a / 4.0 * std::cosh(kh) * (2.0 + std::cosh(2 * kh)) /
-                          (sh * sh * sh) * 2 * w.k * std::sin(2 * theta);
-            }
-        }
-        g[0] += along_ * w.dirX;
-        g[1] += along_ * w.dirZ;
+        u += waveVelocity(w, p, t)[axis];
     }
-    return g;
+    return u;
 }
 
 Vec3 OceanField::velocity(const Vec3& p, double t) const
 {
     Vec3 u{0, 0, 0};
-    const double h = mDepth;
     for (const Wave& w : mWaves) {
-        if (w.sea) {
-            const Vec3 v = w.sea->velocity(p[0], p[1] - mSpec.level, p[2], t);
-            for (int a = 0; a < 3; ++a) u[a] += v[a];
-            continue;
-        }
-        const double s = along(w, p[0], p[2]);
-        double horizontal = 0, vertical = 0;
-        if (w.spec.type == WaveSpec::Type::Solitary) {
-            // Long-wave (depth-uniform) velocity: the mass flux u (h + eta) = c eta of a wave of
-            // permanent form, w from continuity, linear from 0 at the floor to the kinematic
-            // surface value.
-            const double arg = w.k * (s - w.spec.x0 - w.c * t);
-            const double eta = w.spec.height * sech2(arg);
-            const double dEta = -2.0 * w.k * eta * std::tanh(arg);
-            const double height = std::max(0.0, p[1] - mSpec.floor);
-            horizontal = w.c * eta / (h + eta);
-            vertical = -height * w.c * h * dEta / ((h + eta) * (h + eta));
-        } else {
-            // Airy (and second-order Stokes) velocity with Z the height above the floor; in deep
-            // water the floor is taken at kh = 20 (same values, finite hyperbolics).
-            const double a = 0.5 * w.spec.height, theta = w.k * s - w.omega * t + w.spec.phase;
-            const double kh = std::min(w.k * h, kDeep);
-            const double zr = std::max(0.0, kh + w.k * (p[1] - mSpec.level)); // k Z
-            const double sh = std::sinh(kh);
-            horizontal = a * w.omega * std::cosh(zr) / sh * std::cos(theta);
-            vertical = a * w.omega * std::sinh(zr) / sh * std::sin(theta);
-            if (w.spec.type == WaveSpec::Type::Stokes) {
-                const double s4 = sh * sh * sh * sh;
-                horizontal += 0.75 * a * a * w.omega * w.k * std::cosh(2 * zr) / s4 * std::cos(2 * theta);
-                vertical += 0.75 * a * a * w.omega * w.k * std::sinh(2 * zr) / s4 * std::sin(2 * theta);
-            }
-        }
-        u[0] += horizontal * w.dirX;
-        u[1] += vertical;
-        u[2] += horizontal * w.dirZ;
+        const Vec3 v = w.sea ? w.sea->velocity(p[0], p[1] - mSpec.level, p[2], t) : waveVelocity(w, p, t);
+        for (int a = 0; a < 3; ++a) u[a] += v[a];
     }
     return u;
 }
 
+Vec3 OceanField::waveVelocity(const Wave& w, const Vec3& p, double t) const
+{
+    const double h = mDepth;
+    const double s = along(w, p[0], p[2]);
+    double horizontal = 0, vertical = 0;
+    if (w.spec.type == WaveSpec::Type::Solitary) {
+        // Long-wave (depth-uniform) velocity: the mass flux u (h + eta) = c eta of a wave of
+        // permanent form, w from continuity, linear from 0 at the floor to the kinematic
+        // surface value.
+        const double arg = w.k * (s - w.spec.x0 - w.c * t);
+        const double eta = w.spec.height * sech2(arg);
+        const double dEta = -2.0 * w.k * eta * std::tanh(arg);
+        const double height = std::max(0.0, p[1] - mSpec.floor);
+        horizontal = w.c * eta / (h + eta);
+        vertical = -height * w.c * h * dEta / ((h + eta) * (h + eta));
+    } else {
+        // Airy (and second-order Stokes) velocity with Z the height above the floor; in deep
+        // water the floor is taken at kh = 20 (same values, finite hyperbolics).
+        const double a = 0.5 * w.spec.height, theta = w.k * s - w.omega * t + w.spec.phase;
+        const double kh = std::min(w.k * h, kDeep);
+        const double zr = std::max(0.0, kh + w.k * (p[1] - mSpec.level)); // k Z
+        const double sh = std::sinh(kh);
+        horizontal = a * w.omega * std::cosh(zr) / sh * std::cos(theta);
+        vertical = a * w.omega * std::sinh(zr) / sh * std::sin(theta);
+        if (w.spec.type == WaveSpec::Type::Stokes) {
+            const double s4 = sh * sh * sh * sh;
+            horizontal += 0.75 * a * a * w.omega * w.k * std::cosh(2 * zr) / s4 * std::cos(2 * theta);
+            vertical += 0.75 * a * a * w.omega * w.k * std::sinh(2 * zr) / s4 * std::sin(2 * theta);
+        }
+    }
+    return {horizontal * w.dirX, vertical, horizontal * w.dirZ};
+}
+
 double OceanField::surfaceDistance(const Vec3& p, double t) const
 {
-    const auto g = slope(p[0], p[2], t);
-    return (p[1] - mSpec.level - elevation(p[0], p[2], t)) / std::sqrt(1 + g[0] * g[0] + g[1] * g[1]);
+    const auto r = surface(p[0], p[2], t);
+    return (p[1] - mSpec.level - r[0]) / std::sqrt(1 + r[1] * r[1] + r[2] * r[2]);
 }
 
 double OceanField::minElevation() const

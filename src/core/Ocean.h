@@ -25,9 +25,13 @@ public:
     double elevation(double x, double z, double t = 0) const;
     /// d(eta)/dx, d(eta)/dz.
     std::array<double, 2> slope(double x, double z, double t = 0) const;
+    /// Both at once, {eta, d eta / dx, d eta / dz} (a spectrum's chop inverted once).
+    std::array<double, 3> surface(double x, double z, double t = 0) const;
     /// Velocity of the waves at world @a p (m/s); evaluated above the surface too (extrapolation
     /// band), from the same formulas.
     Vec3 velocity(const Vec3& p, double t = 0) const;
+    /// Component @a axis of velocity() (a spectrum reads a third of its grids).
+    double velocity(const Vec3& p, double t, int axis) const;
     /// Signed distance to the sea surface (negative below), to first order in the slope:
     /// (y - level - eta) / sqrt(1 + |grad eta|^2).
     double surfaceDistance(const Vec3& p, double t = 0) const;
@@ -51,6 +55,8 @@ private:
         std::shared_ptr<const SpectralSea> sea; ///< spectrum
     };
     double along(const Wave& w, double x, double z) const { return w.dirX * x + w.dirZ * z; }
+    /// An analytic (not spectral) wave's velocity at @a p.
+    Vec3 waveVelocity(const Wave& w, const Vec3& p, double t) const;
     OceanSpec mSpec;
     double mDepth;
     std::vector<Wave> mWaves;

@@ -309,6 +309,15 @@ double SpectralSea::elevation(double x, double z, double t) const
     return sampleGrid(f->eta, f->side, mPatch, p[0], p[1]);
 }
 
+std::array<double, 3> SpectralSea::surface(double x, double z, double t) const
+{
+    const auto f = frame(t);
+    const auto p = unchopped(x, z, *f);
+    return {sampleGrid(f->eta, f->side, mPatch, p[0], p[1]),
+            sampleGrid(f->dEtaX, f->side, mPatch, p[0], p[1]),
+            sampleGrid(f->dEtaZ, f->side, mPatch, p[0], p[1])};
+}
+
 std::array<double, 2> SpectralSea::slope(double x, double z, double t) const
 {
     const auto f = frame(t);
@@ -318,6 +327,17 @@ std::array<double, 2> SpectralSea::slope(double x, double z, double t) const
 }
 
 Vec3 SpectralSea::velocity(double x, double y, double z, double t) const
+{
+    return velocityAt(x, y, z, t, {0, 1, 2});
+}
+
+double SpectralSea::velocity(double x, double y, double z, double t, int axis) const
+{
+    return velocityAt(x, y, z, t, {axis})[axis];
+}
+
+Vec3 SpectralSea::velocityAt(double x, double y, double z, double t,
+                             std::initializer_list<int> axes) const
 {
     const auto f = frame(t, true);
     const auto p = unchopped(x, z, *f);
@@ -329,7 +349,7 @@ Vec3 SpectralSea::velocity(double x, double y, double z, double t) const
     if (lo != hi && y < mLevels[hi]) w = (mLevels[hi] - y) / (mLevels[hi] - mLevels[lo]);
     w = std::clamp(w, 0.0, 1.0);
     Vec3 u{0, 0, 0};
-    for (int a = 0; a < 3; ++a)
+    for (int a : axes)
         u[a] = (1 - w) * sampleGrid(f->velocity[hi][a], f->side, mPatch, p[0], p[1]) +
                w * sampleGrid(f->velocity[lo][a], f->side, mPatch, p[0], p[1]);
     return u;

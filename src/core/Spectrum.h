@@ -8,6 +8,7 @@
 #include <spindrift/Scene.h>
 
 #include <array>
+#include <initializer_list>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -42,10 +43,14 @@ public:
     /// the surface point displaced to (x, z)).
     double elevation(double x, double z, double t) const;
     std::array<double, 2> slope(double x, double z, double t) const;
+    /// elevation and slope together, {eta, d eta / dx, d eta / dz}: chop's inversion once.
+    std::array<double, 3> surface(double x, double z, double t) const;
     /// Velocity at (x, y, z), y measured from the still level (negative below it), linear
     /// theory, finite depth; above the still level (crests, the extrapolation band) the still
     /// level's.
     Vec3 velocity(double x, double y, double z, double t) const;
+    /// Component @a axis of velocity(): a third of the grid reads.
+    double velocity(double x, double y, double z, double t, int axis) const;
     /// Elevation on the patch's synthesis grid at time t (side x side values, x major), without
     /// chop: the field the FFT made, for measuring its spectrum.
     std::vector<double> elevationGrid(double t, int& side) const;
@@ -55,6 +60,8 @@ private:
     /// The grids at time t, the last one kept (the velocity's only when asked for).
     std::shared_ptr<const Frame> frame(double t, bool withVelocity = false) const;
     std::array<double, 2> unchopped(double x, double z, const Frame& f) const;
+    /// The velocity's components @a axes (the others 0), chop inverted once.
+    Vec3 velocityAt(double x, double y, double z, double t, std::initializer_list<int> axes) const;
 
     SpectrumSpec mSpec;
     double mDepth, mGravity;

@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -41,6 +42,7 @@ class BoundaryLayerStage final : public Stage {
 public:
     explicit BoundaryLayerStage(const Scene& scene)
         : mSpec(scene.liquid.boundaryLayer), mSea(firstOcean(scene.liquid)),
+          mLevel(firstOcean(scene.liquid).level),
           mMin(scene.domain.min), mMax(scene.domain.max)
     {
     }
@@ -117,8 +119,31 @@ private:
             const Vec3d p = s.xform->indexToWorld(c);
             const double a = rate * weight(p);
             if (a <= 0) return;
-            const double target =
-                std::clamp(mSea.surfaceDistance({p[0], p[1], p[2]}, t), -background, background);
+            // The sea's surface once per column of the leaf (a spectrum's is most of the
+            // stage's cost): (y - level - eta) / sqrt(1 + |grad eta|^2), as surfaceDistance.
+            thread_local struct {
+                const void* stage = nullptr;
+                double t = -1;
+                Coord leaf{std::numeric_limits<int>::max()};
+                bool known[8][8];
+                double surface[8][8], norm[8][8];
+            } columns;
+            const Coord leaf = c & ~7;
+            if (columns.stage != this || columns.t != t || columns.leaf != leaf) {
+                columns.stage = this;
+                columns.t = t;
+                columns.leaf = leaf;
+                std::fill(&columns.known[0][0], &columns.known[0][0] + 64, false);
+            }
+            const int i = c.x() & 7, k = c.z() & 7;
+            if (!columns.known[i][k]) {
+                const auto r = mSea.surface(p[0], p[2], t);
+                columns.surface[i][k] = mLevel + r[0];
+                columns.norm[i][k] = std::sqrt(1 + r[1] * r[1] + r[2] * r[2]);
+                columns.known[i][k] = true;
+            }
+            const double target = std::clamp((p[1] - columns.surface[i][k]) / columns.norm[i][k],
+                                              -background, background);
             it.setValue(float(*it + a * (target - *it)));
         });
     }
@@ -133,7 +158,7 @@ private:
                 const Vec3d p = s.xform->indexToWorld(face);
                 const double a = rate * weight(p);
                 if (a <= 0) continue;
-                const double target = mSea.velocity({p[0], p[1], p[2]}, t)[axis];
+                const double target = mSea.velocity({p[0], p[1], p[2]}, t, axis);
                 u[axis] = float(u[axis] + a * (target - u[axis]));
             }
             it.setValue(u);
@@ -157,6 +182,7 @@ private:
 
     BoundaryLayerSpec mSpec;
     OceanField mSea;
+    double mLevel; ///< the sea's still level (m)
     Vec3 mMin, mMax;
 };
 
