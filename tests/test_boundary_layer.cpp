@@ -51,21 +51,29 @@ struct Tank {
 
 struct WaveFit {
     double incident, reflection, meanLevel;
+    double lateLevel; ///< the working zone's mean level over the run's last three periods
 };
 
 /// Run @a tank's scene and fit the surface in the working zone (between the layers) over three wave
 /// periods from 4.2 s, each column's complex amplitude a(x) (its mean removed), to
 /// A_I e^{-ikx} + A_R e^{ikx} by least squares: the incident height 2|A_I|, the reflection
-/// coefficient |A_R| / |A_I| (a multi-gauge form of Mansard and Funke's method) and the mean level.
-WaveFit runAndFit(const Tank& tank, const std::string& sides)
+/// coefficient |A_R| / |A_I| (a multi-gauge form of Mansard and Funke's method) and the mean level;
+/// then on to frame @a frames and the mean level over its last three periods.
+WaveFit runAndFit(const Tank& tank, const std::string& sides, int frames = 191)
 {
     Simulation sim(parseScene(tank.scene(sides), "/"));
     const int first = 101, last = 191; // 91 frames: three periods of 1.262 s at 24 fps
     const int i0 = int(tank.layer * tank.L / tank.dx), i1 = int((tank.layer + 2) * tank.L / tank.dx);
     std::vector<std::vector<double>> eta;
-    for (int f = 1; f <= last; ++f) {
+    double late = 0;
+    int lateFrames = 0;
+    for (int f = 1; f <= std::max(last, frames); ++f) {
         sim.advanceFrame();
-        if (f < first) continue;
+        if (f > frames - 91) {
+            for (int i = i0; i < i1; ++i) late += surfaceHeight(sim.state(), i, 2) / (i1 - i0);
+            ++lateFrames;
+        }
+        if (f < first || f > last) continue;
         std::vector<double> row;
         for (int i = i0; i < i1; ++i) row.push_back(surfaceHeight(sim.state(), i, 2));
         eta.push_back(row);
@@ -94,29 +102,33 @@ WaveFit runAndFit(const Tank& tank, const std::string& sides)
     const C det = s11 * s22 - std::norm(s12);
     const C incident = (s22 * b1 - s12 * b2) / det;
     const C reflected = (s11 * b2 - std::conj(s12) * b1) / det;
-    return {2 * std::abs(incident), std::abs(reflected) / std::abs(incident), level};
+    return {2 * std::abs(incident), std::abs(reflected) / std::abs(incident), level,
+            late / lateFrames};
 }
 
 } // namespace
 
 TEST(BoundaryLayer, RegularWaveEntersAndLeavesWithUnderTwoPercentReflection)
 {
-    const Tank wide(1.5), narrow(1.0);
+    // The issue's tank: layers one wavelength wide, run for 20 periods (606 frames).
+    const Tank narrow(1.0), wide(1.5);
+    const WaveFit one = runAndFit(narrow, R"("x-", "x+")", 606);
     const WaveFit layers = runAndFit(wide, R"("x-", "x+")");
-    const WaveFit one = runAndFit(narrow, R"("x-", "x+")");
-    const WaveFit wall = runAndFit(wide, R"("x-")");
-    std::printf("regular wave, kh 1, H/L 1/50, 2 cm: layers 1.5 wavelengths wide at x- and x+: "
-                "incident H %.4f m (target %.4f), reflection %.3f, mean level %+.3f %% of h; "
-                "layers one wavelength wide: reflection %.3f; a wall at x+: reflection %.3f\n",
-                layers.incident, wide.H, layers.reflection,
-                100 * (layers.meanLevel - wide.h) / wide.h, one.reflection, wall.reflection);
-    // Linear theory's height, within 5 %; the level held to 0.5 % of the depth; a numerical
-    // wave tank's 2 % reflection.
-    EXPECT_NEAR(layers.incident, wide.H, 0.05 * wide.H);
-    EXPECT_NEAR(layers.meanLevel, wide.h, 0.005 * wide.h);
+    const WaveFit wall = runAndFit(narrow, R"("x-")");
+    std::printf("regular wave, kh 1, H/L 1/50, 2 cm: layers one wavelength wide at x- and x+: "
+                "incident H %.4f m (target %.4f), reflection %.4f, mean level %+.3f %% of h, "
+                "over periods 17.7-20 %+.3f %%; layers 1.5 wavelengths wide: reflection %.4f; a "
+                "wall at x+: reflection %.3f\n",
+                one.incident, narrow.H, one.reflection, 100 * (one.meanLevel - narrow.h) / narrow.h,
+                100 * (one.lateLevel - narrow.h) / narrow.h, layers.reflection, wall.reflection);
+    // Linear theory's height, within 5 %; the level held to 0.5 % of the depth for 20 periods; a
+    // numerical wave tank's 2 % reflection.
+    EXPECT_NEAR(one.incident, narrow.H, 0.05 * narrow.H);
+    EXPECT_NEAR(one.meanLevel, narrow.h, 0.005 * narrow.h);
+    EXPECT_NEAR(one.lateLevel, narrow.h, 0.005 * narrow.h);
+    EXPECT_LT(one.reflection, 0.02);
     EXPECT_LT(layers.reflection, 0.02);
-    // Narrower layers reflect more (measured 3.8 % at one wavelength); a wall sends back most.
-    EXPECT_LT(one.reflection, 0.05);
+    // Without the absorbing layer the wall sends back most of the wave.
     EXPECT_GT(wall.reflection, 0.5);
 }
 
@@ -194,3 +206,4 @@ TEST(BoundaryLayerScene, BadLayersAreRefusedNamingTheField)
     EXPECT_EQ(error(base + R"({ "width": 0.3, "sides": ["x-", "z+"], "time_constant": 0.05 } } })"),
               "accepted");
 }
+

@@ -142,11 +142,11 @@ TEST(FarField, WindowMaskIsOneInTheWorkingZoneAndFallsToZeroAcrossTheLayer)
     for (double x = -0.45; x > -1; x -= 0.1) {
         const float m = at(x, 0.55, 3.05);
         const double chi = (-0.4 - x) / 0.6;
-        EXPECT_NEAR(m, 1 - (std::exp(std::pow(chi, 3.5)) - 1) / (M_E - 1), 1e-6) << x;
+        EXPECT_NEAR(m, 1 - (std::exp(chi * chi) - 1) / (M_E - 1), 1e-6) << x;
         EXPECT_LE(m, last);
         last = m;
     }
-    EXPECT_LT(last, 0.5f); // 0.365 in the last cell, half a cell from the side
+    EXPECT_LT(last, 0.3f); // 0.23 in the last cell, half a cell from the side
 }
 
 TEST(FarField, MeetsTheWindowsSurfaceAtTheLayersOuterEdgesWithinATenthOfACell)

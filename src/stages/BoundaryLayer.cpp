@@ -7,7 +7,7 @@
 /// Within `width` of a chosen side, at a point a fraction chi of the way from the layer's inner
 /// edge (chi = 0) to the side (chi = 1), each step moves phi and u the fraction
 /// w(chi) (1 - exp(-dt / time_constant)) of the way to the sea's, with Jacobsen, Fuhrman and
-/// Fredsoe's weight w = (exp(chi^3.5) - 1) / (e - 1) (waves2Foam's): it rises smoothly from the
+/// Fredsoe's weight w = (exp(chi^2) - 1) / (e - 1) (core/RelaxationZone.h): it rises smoothly from the
 /// working zone, so the layer's own edge reflects little, and reaches full strength at the side.
 /// The sea is the ocean in liquid.initial at the step's end: its waves enter from a layer and are
 /// absorbed by one on the far side, and a sea without waves simply absorbs. Runs after the
