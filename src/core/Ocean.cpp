@@ -94,6 +94,29 @@ std::array<double, 2> OceanField::slope(double x, double z, double t) const
     return {r[1], r[2]};
 }
 
+OceanField::Column OceanField::column(double x, double z, double t) const
+{
+    Column c;
+    c.x = x;
+    c.z = z;
+    c.t = t;
+    c.source.resize(mWaves.size());
+    for (size_t i = 0; i < mWaves.size(); ++i)
+        if (mWaves[i].sea) c.source[i] = mWaves[i].sea->source(x, z, t);
+    return c;
+}
+
+double OceanField::velocity(const Column& c, double y, int axis) const
+{
+    double u = 0;
+    for (size_t i = 0; i < mWaves.size(); ++i) {
+        const Wave& w = mWaves[i];
+        u += w.sea ? w.sea->velocityFrom(c.source[i], y - mSpec.level, c.t, axis)
+                   : waveVelocity(w, {c.x, y, c.z}, c.t)[axis];
+    }
+    return u;
+}
+
 double OceanField::velocity(const Vec3& p, double t, int axis) const
 {
     double u = 0;

@@ -7,6 +7,7 @@
 #include <spindrift/Scene.h>
 
 #include <memory>
+#include <vector>
 
 namespace spindrift {
 
@@ -32,6 +33,15 @@ public:
     Vec3 velocity(const Vec3& p, double t = 0) const;
     /// Component @a axis of velocity() (a spectrum reads a third of its grids).
     double velocity(const Vec3& p, double t, int axis) const;
+    /// A vertical line (x, z) at time t with each spectrum's chop inverted once: velocities down
+    /// it cost a spectrum two grid reads each instead of fourteen.
+    struct Column {
+        double x = 0, z = 0, t = 0;
+        std::vector<std::array<double, 2>> source; ///< per wave; spectra only
+    };
+    Column column(double x, double z, double t) const;
+    /// velocity({x, y, z}, t, axis) on @a column.
+    double velocity(const Column& column, double y, int axis) const;
     /// Signed distance to the sea surface (negative below), to first order in the slope:
     /// (y - level - eta) / sqrt(1 + |grad eta|^2).
     double surfaceDistance(const Vec3& p, double t = 0) const;

@@ -339,8 +339,20 @@ double SpectralSea::velocity(double x, double y, double z, double t, int axis) c
 Vec3 SpectralSea::velocityAt(double x, double y, double z, double t,
                              std::initializer_list<int> axes) const
 {
+    const auto p = source(x, z, t);
+    Vec3 u{0, 0, 0};
+    for (int a : axes) u[a] = velocityFrom(p, y, t, a);
+    return u;
+}
+
+std::array<double, 2> SpectralSea::source(double x, double z, double t) const
+{
+    return unchopped(x, z, *frame(t));
+}
+
+double SpectralSea::velocityFrom(const std::array<double, 2>& p, double y, double t, int axis) const
+{
     const auto f = frame(t, true);
-    const auto p = unchopped(x, z, *f);
     // Between the two levels around y (linear), clamped to the still level and the floor.
     size_t hi = 0;
     while (hi + 1 < mLevels.size() && mLevels[hi + 1] >= y) ++hi;
@@ -348,11 +360,8 @@ Vec3 SpectralSea::velocityAt(double x, double y, double z, double t,
     double w = 0;
     if (lo != hi && y < mLevels[hi]) w = (mLevels[hi] - y) / (mLevels[hi] - mLevels[lo]);
     w = std::clamp(w, 0.0, 1.0);
-    Vec3 u{0, 0, 0};
-    for (int a : axes)
-        u[a] = (1 - w) * sampleGrid(f->velocity[hi][a], f->side, mPatch, p[0], p[1]) +
-               w * sampleGrid(f->velocity[lo][a], f->side, mPatch, p[0], p[1]);
-    return u;
+    return (1 - w) * sampleGrid(f->velocity[hi][axis], f->side, mPatch, p[0], p[1]) +
+           w * sampleGrid(f->velocity[lo][axis], f->side, mPatch, p[0], p[1]);
 }
 
 std::vector<double> SpectralSea::elevationGrid(double t, int& side) const

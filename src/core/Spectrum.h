@@ -51,6 +51,11 @@ public:
     Vec3 velocity(double x, double y, double z, double t) const;
     /// Component @a axis of velocity(): a third of the grid reads.
     double velocity(double x, double y, double z, double t, int axis) const;
+    /// The surface point chop carries to (x, z) at time t ((x, z) itself without chop): the
+    /// inversion velocity() starts with, for velocityFrom() down a column.
+    std::array<double, 2> source(double x, double z, double t) const;
+    /// Component @a axis of the velocity at @a y (from the still level) under source() @a p0.
+    double velocityFrom(const std::array<double, 2>& p0, double y, double t, int axis) const;
     /// Elevation on the patch's synthesis grid at time t (side x side values, x major), without
     /// chop: the field the FFT made, for measuring its spectrum.
     std::vector<double> elevationGrid(double t, int& side) const;

@@ -151,6 +151,23 @@ private:
     void relaxVelocity(SimState& s, double t, double rate) const
     {
         forEachLayerVoxel(s, s.velocity->tree(), [&](auto& it, const Coord& c) {
+            // The sea's columns once per leaf, per face orientation (an x-face's column lies
+            // half a cell from the cell's): a spectrum's chop is inverted there, not per face.
+            thread_local struct {
+                const void* stage = nullptr;
+                double t = -1;
+                Coord leaf{std::numeric_limits<int>::max()};
+                std::optional<OceanField::Column> column[3][8][8];
+            } columns;
+            const Coord leaf = c & ~7;
+            if (columns.stage != this || columns.t != t || columns.leaf != leaf) {
+                columns.stage = this;
+                columns.t = t;
+                columns.leaf = leaf;
+                for (auto& a : columns.column)
+                    for (auto& b : a)
+                        for (auto& col : b) col.reset();
+            }
             Vec3f u = *it;
             for (int axis = 0; axis < 3; ++axis) {
                 Vec3d face = c.asVec3d();
@@ -158,7 +175,9 @@ private:
                 const Vec3d p = s.xform->indexToWorld(face);
                 const double a = rate * weight(p);
                 if (a <= 0) continue;
-                const double target = mSea.velocity({p[0], p[1], p[2]}, t, axis);
+                auto& col = columns.column[axis][c.x() & 7][c.z() & 7];
+                if (!col) col = mSea.column(p[0], p[2], t);
+                const double target = mSea.velocity(*col, p[1], axis);
                 u[axis] = float(u[axis] + a * (target - u[axis]));
             }
             it.setValue(u);
