@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <vector>
 
 namespace spindrift {
@@ -127,10 +128,9 @@ std::vector<CoordBBox> leavingCells(const Coord& cells, const Coord& delta)
 
 /// The sea of @a ocean at time @a t in @a box of the level set: the band's values, inside
 /// below it down to the sea's bottom face @a bottom (world y), outside above.
-void fillSea(FloatGrid& surface, const OceanSpec& ocean, double bottom, const CoordBBox& box,
-             double t)
+void fillSea(FloatGrid& surface, const OceanSpec& ocean, const OceanField& sea, double bottom,
+             const CoordBBox& box, double t)
 {
-    const OceanField sea(ocean);
     const math::Transform& xf = surface.transform();
     const float bg = surface.background();
     surface.tree().sparseFill(box, bg, false); // what was there is gone
@@ -190,6 +190,9 @@ void moveWindow(SimState& s, const Scene& scene, const Coord& delta, double t)
     const ShapeSpec* ocean = nullptr;
     for (const ShapeSpec& shape : scene.liquid.initial)
         if (shape.type == ShapeSpec::Type::Ocean && !ocean) ocean = &shape;
+    // One sea for the move (a spectrum's components and its FFT at t are built once).
+    const std::optional<OceanField> sea =
+        ocean ? std::optional<OceanField>(std::in_place, ocean->ocean) : std::nullopt;
     for (const CoordBBox& b : entering) {
         if (!ocean) {
             s.surface->tree().sparseFill(b, s.surface->background(), false);
@@ -199,7 +202,7 @@ void moveWindow(SimState& s, const Scene& scene, const Coord& delta, double t)
                                            : ocean->ocean.floor;
         if (s.reservoirTop == 0 && scene.domain.boundary[2] == BoundaryType::Wall)
             bottom -= pad * s.voxelSize();
-        fillSea(*s.surface, ocean->ocean, bottom, b, t);
+        fillSea(*s.surface, ocean->ocean, *sea, bottom, b, t);
     }
     s.surface->tree().prune();
     outsideBeyond(s.surface->tree(), cells);
@@ -210,7 +213,6 @@ void moveWindow(SimState& s, const Scene& scene, const Coord& delta, double t)
     for (const CoordBBox& b : entering) s.velocity->tree().sparseFill(b, Vec3f(0.0f), false);
     fitVelocityTopology(s, extrapolationCells(scene));
     if (ocean && !ocean->ocean.waves.empty()) {
-        const OceanField sea(ocean->ocean);
         tree::LeafManager<Vec3fTree> leaves(s.velocity->tree());
         leaves.foreach([&](Vec3fTree::LeafNodeType& leaf, size_t) {
             for (auto it = leaf.beginValueOn(); it; ++it) {
@@ -223,7 +225,7 @@ void moveWindow(SimState& s, const Scene& scene, const Coord& delta, double t)
                     Vec3d face = c.asVec3d();
                     face[a] -= 0.5;
                     const Vec3d p = xf->indexToWorld(face);
-                    u[a] = float(sea.velocity({p[0], p[1], p[2]}, t)[a]);
+                    u[a] = float(sea->velocity(Vec3{p[0], p[1], p[2]}, t, a));
                 }
                 it.setValue(u);
             }

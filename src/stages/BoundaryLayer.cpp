@@ -38,6 +38,30 @@ using namespace openvdb;
 
 namespace {
 
+/// What a thread knows of the sea over the 8 x 8 columns of the leaf it is in, @a N kinds of
+/// column (face orientations): valid for one stage, time and leaf, cleared when they change.
+template<typename T, int N>
+struct LeafColumns {
+    const void* stage = nullptr;
+    double t = -1;
+    Coord leaf{std::numeric_limits<int>::max()};
+    std::optional<T> column[N][8][8];
+
+    std::optional<T>& at(const void* owner, double time, const Coord& c, int kind)
+    {
+        const Coord origin = c & ~7;
+        if (stage != owner || t != time || leaf != origin) {
+            stage = owner;
+            t = time;
+            leaf = origin;
+            for (auto& a : column)
+                for (auto& b : a)
+                    for (auto& x : b) x.reset();
+        }
+        return column[kind][c.x() & 7][c.z() & 7];
+    }
+};
+
 class BoundaryLayerStage final : public Stage {
 public:
     explicit BoundaryLayerStage(const Scene& scene)
@@ -121,29 +145,17 @@ private:
             if (a <= 0) return;
             // The sea's surface once per column of the leaf (a spectrum's is most of the
             // stage's cost): (y - level - eta) / sqrt(1 + |grad eta|^2), as surfaceDistance.
-            thread_local struct {
-                const void* stage = nullptr;
-                double t = -1;
-                Coord leaf{std::numeric_limits<int>::max()};
-                bool known[8][8];
-                double surface[8][8], norm[8][8];
-            } columns;
-            const Coord leaf = c & ~7;
-            if (columns.stage != this || columns.t != t || columns.leaf != leaf) {
-                columns.stage = this;
-                columns.t = t;
-                columns.leaf = leaf;
-                std::fill(&columns.known[0][0], &columns.known[0][0] + 64, false);
-            }
-            const int i = c.x() & 7, k = c.z() & 7;
-            if (!columns.known[i][k]) {
+            struct Surface {
+                double height, norm;
+            };
+            thread_local LeafColumns<Surface, 1> columns;
+            std::optional<Surface>& col = columns.at(this, t, c, 0);
+            if (!col) {
                 const auto r = mSea.surface(p[0], p[2], t);
-                columns.surface[i][k] = mLevel + r[0];
-                columns.norm[i][k] = std::sqrt(1 + r[1] * r[1] + r[2] * r[2]);
-                columns.known[i][k] = true;
+                col = Surface{mLevel + r[0], std::sqrt(1 + r[1] * r[1] + r[2] * r[2])};
             }
-            const double target = std::clamp((p[1] - columns.surface[i][k]) / columns.norm[i][k],
-                                              -background, background);
+            const double target =
+                std::clamp((p[1] - col->height) / col->norm, -background, background);
             it.setValue(float(*it + a * (target - *it)));
         });
     }
@@ -153,21 +165,7 @@ private:
         forEachLayerVoxel(s, s.velocity->tree(), [&](auto& it, const Coord& c) {
             // The sea's columns once per leaf, per face orientation (an x-face's column lies
             // half a cell from the cell's): a spectrum's chop is inverted there, not per face.
-            thread_local struct {
-                const void* stage = nullptr;
-                double t = -1;
-                Coord leaf{std::numeric_limits<int>::max()};
-                std::optional<OceanField::Column> column[3][8][8];
-            } columns;
-            const Coord leaf = c & ~7;
-            if (columns.stage != this || columns.t != t || columns.leaf != leaf) {
-                columns.stage = this;
-                columns.t = t;
-                columns.leaf = leaf;
-                for (auto& a : columns.column)
-                    for (auto& b : a)
-                        for (auto& col : b) col.reset();
-            }
+            thread_local LeafColumns<OceanField::Column, 3> columns;
             Vec3f u = *it;
             for (int axis = 0; axis < 3; ++axis) {
                 Vec3d face = c.asVec3d();
@@ -175,7 +173,7 @@ private:
                 const Vec3d p = s.xform->indexToWorld(face);
                 const double a = rate * weight(p);
                 if (a <= 0) continue;
-                auto& col = columns.column[axis][c.x() & 7][c.z() & 7];
+                auto& col = columns.at(this, t, c, axis);
                 if (!col) col = mSea.column(p[0], p[2], t);
                 const double target = mSea.velocity(*col, p[1], axis);
                 u[axis] = float(u[axis] + a * (target - u[axis]));
