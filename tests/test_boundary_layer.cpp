@@ -11,6 +11,7 @@
 #include <spindrift/Simulation.h>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <complex>
@@ -33,13 +34,16 @@ struct Tank {
     double h = 0.3, k = 1 / 0.3, L = 2 * M_PI * 0.3, H = 2 * M_PI * 0.3 / 50, dx = 0.02;
     double omega() const { return std::sqrt(kG * k * std::tanh(k * h)); }
     int cells() const { return int(std::lround((2 * layer + 2) * L / dx)); }
+    /// "open" sides behind the layers at x- and x+ instead of walls.
+    bool open = false;
     std::string scene(const std::string& sides) const
     {
+        const std::string ends = open ? R"(, "x-": "open", "x+": "open")" : "";
         return R"({ "name": "tank",
           "domain": { "min": [0,0,0], "max": [)" + std::to_string(cells() * dx) + "," +
                std::to_string(23 * dx) + "," + std::to_string(4 * dx) + R"(], "voxel_size": )" +
                std::to_string(dx) + R"(,
-            "boundary": { "y+": "open" } },
+            "boundary": { "y+": "open")" + ends + R"( } },
           "time": { "fps": 24, "frames": 192 },
           "liquid": { "initial": [ { "type": "ocean", "level": )" + std::to_string(h) +
                R"(, "waves": [ { "type": "linear", "height": )" + std::to_string(H) +
@@ -132,13 +136,33 @@ TEST(BoundaryLayer, RegularWaveEntersAndLeavesWithUnderTwoPercentReflection)
     EXPECT_GT(wall.reflection, 0.5);
 }
 
+TEST(BoundaryLayer, OpenSidesBehindTheLayersPassTheSeaWithUnderTwoPercentReflection)
+{
+    // The same tank with its ends open onto the sea: the faces there move with it, so the
+    // water the waves carry crosses them (a wall holds it back), over 10 periods.
+    Tank tank(1.0);
+    tank.open = true;
+    const WaveFit fit = runAndFit(tank, R"("x-", "x+")", 303);
+    std::printf("regular wave, open ends behind layers one wavelength wide: incident H %.4f m "
+                "(target %.4f), reflection %.4f, mean level %+.3f %% of h, over periods 7.7-10 "
+                "%+.3f %%\n",
+                fit.incident, tank.H, fit.reflection, 100 * (fit.meanLevel - tank.h) / tank.h,
+                100 * (fit.lateLevel - tank.h) / tank.h);
+    EXPECT_NEAR(fit.incident, tank.H, 0.05 * tank.H);
+    EXPECT_LT(fit.reflection, 0.02);
+    EXPECT_NEAR(fit.meanLevel, tank.h, 0.005 * tank.h);
+    EXPECT_NEAR(fit.lateLevel, tank.h, 0.005 * tank.h);
+}
+
 namespace {
 
-std::string stillSeaWithLayers(double level, double activeDepth)
+std::string stillSeaWithLayers(double level, double activeDepth, bool openSides = false)
 {
+    const std::string sides =
+        openSides ? R"(, "x-": "open", "x+": "open", "z-": "open", "z+": "open")" : "";
     return R"({ "name": "sea",
       "domain": { "min": [0,0,0], "max": [0.8,1.2,0.6], "voxel_size": 0.025,
-                  "boundary": { "y+": "open" } },
+                  "boundary": { "y+": "open")" + sides + R"( } },
       "time": { "fps": 24, "frames": 24 },
       "liquid": { "initial": [ { "type": "ocean", "level": )" + std::to_string(level) +
            R"( } ], "active_depth": )" + std::to_string(activeDepth) + R"(,
@@ -147,10 +171,14 @@ std::string stillSeaWithLayers(double level, double activeDepth)
 
 } // namespace
 
-TEST(BoundaryLayer, StillSeaWithLayersOnEverySideAndAnActiveDepthStaysStill)
+class StillSea : public ::testing::TestWithParam<bool> {};
+
+TEST_P(StillSea, WithLayersOnEverySideAndAnActiveDepthStaysStill)
 {
     const double level = 0.8137, dx = 0.025; // an odd fraction of a cell
-    Simulation sim(parseScene(stillSeaWithLayers(level, 0.15), "/"));
+    const bool open = GetParam();
+    Simulation sim(parseScene(stillSeaWithLayers(level, 0.15, open), "/"));
+    const double volume0 = liquidVolume(sim.state());
     double fastest = 0, worstLevel = 0;
     for (int f = 0; f < 24; ++f) {
         sim.advanceFrame();
@@ -165,11 +193,17 @@ TEST(BoundaryLayer, StillSeaWithLayersOnEverySideAndAnActiveDepthStaysStill)
     ASSERT_GT(s.reservoirTop, 0);
     for (int i = 0; i < s.cells.x(); ++i)
         worstLevel = std::max(worstLevel, std::abs(surfaceHeight(s, i, 3) - level));
-    std::printf("still sea, layers on four sides, active depth: max |u| %.2e m/s, level error "
-                "%.4f cells\n", fastest, worstLevel / dx);
+    const double volume = liquidVolume(s);
+    std::printf("still sea, layers on four sides (%s behind them), active depth: max |u| %.2e "
+                "m/s, level error %.4f cells, volume %+.2e %%\n", open ? "open" : "walls",
+                fastest, worstLevel / dx, 100 * (volume - volume0) / volume0);
     EXPECT_LT(fastest, 1e-4);
     EXPECT_LT(worstLevel, 0.05 * dx);
+    EXPECT_NEAR(volume, volume0, 1e-4 * volume0);
 }
+
+INSTANTIATE_TEST_SUITE_P(BoundaryLayer, StillSea, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "OpenSides" : "Walls"; });
 
 TEST(BoundaryLayerScene, BadLayersAreRefusedNamingTheField)
 {
@@ -189,13 +223,16 @@ TEST(BoundaryLayerScene, BadLayersAreRefusedNamingTheField)
     has(R"({ "width": 0.5, "sides": ["x-"], "time_constant": 0 })",
         "liquid.boundary_layer.time_constant");
     has(R"({ "width": 0.5, "sides": ["x-"], "speed": 1 })", "speed");
-    // An open side behind a layer would drain the sea.
-    EXPECT_NE(error(R"({ "domain": { "min": [0,0,0], "max": [2,1,0.4], "voxel_size": 0.05,
-        "boundary": { "x+": "open" } },
+    // An open side behind a layer opens onto the sea, and the scene says so as written.
+    const Scene open = parseScene(R"({ "domain": { "min": [0,0,0], "max": [2,1,0.4],
+        "voxel_size": 0.05, "boundary": { "x+": "open" } },
         "liquid": { "initial": [ { "type": "ocean", "level": 0.5 } ],
-        "boundary_layer": { "width": 0.5, "sides": ["x-", "x+"] } } })")
-                  .find("liquid.boundary_layer.sides: x+ is an open side"),
-              std::string::npos);
+        "boundary_layer": { "width": 0.5, "sides": ["x-", "x+"] } } })", "/");
+    EXPECT_TRUE(open.domain.seaSide[1]);
+    EXPECT_FALSE(open.domain.seaSide[0]);
+    const auto echo = nlohmann::json::parse(sceneToJson(open))["domain"]["boundary"];
+    EXPECT_EQ(echo["x+"], "open");
+    EXPECT_EQ(echo["x-"], "wall");
     // Two layers across the 0.4 m of z leave no working zone.
     has(R"({ "width": 0.2, "sides": ["z-", "z+"] })", "liquid.boundary_layer.width");
     EXPECT_NE(error(R"({ "domain": { "min": [0,0,0], "max": [2,1,0.4], "voxel_size": 0.05 },

@@ -131,6 +131,11 @@ struct DomainSpec {
     std::array<BoundaryType, 6> boundary{BoundaryType::Wall, BoundaryType::Wall,
                                          BoundaryType::Wall, BoundaryType::Open,
                                          BoundaryType::Wall, BoundaryType::Wall};
+    /// An open side behind a boundary layer opens onto the analytic sea: the scene's "open"
+    /// reads Wall in `boundary` (the level set and colliders continue through it, spray and
+    /// mist meet it) and seaSide marks it, so its faces carry the sea's normal velocity instead
+    /// of zero and the waves and the water cross it (SimState::seaVelocity).
+    std::array<bool, 6> seaSide{};
     FollowSpec follow;
 };
 

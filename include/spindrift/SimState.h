@@ -45,6 +45,10 @@ struct SimState {
     /// Moving colliders: the solid's velocity on the MAC faces of their band (staggered as
     /// `velocity`); null when every collider is static.
     openvdb::Vec3fGrid::Ptr colliderVelocity;
+    /// domain.seaSide: the analytic sea's velocity on the liquid's faces of those sides (the
+    /// side's axis only, staggered as `velocity`), set by boundaryLayer every substep; null
+    /// when no side opens onto the sea.
+    openvdb::Vec3fGrid::Ptr seaVelocity;
     ParticleSet particles;                ///< markers, bubbles, ballistic spray (empty: no PLS)
     /// The SPH particles in every SPH mode, apart from `particles` (one-way: its removed markers
     /// stay there, ballistic, so the liquid is exactly the uncoupled one); empty without SPH.

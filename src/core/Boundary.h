@@ -36,6 +36,7 @@ public:
         for (int i = 0; i < 6; ++i) mWall[i] = scene.domain.boundary[i] == BoundaryType::Wall;
         if (s.collider) mSolid = std::make_unique<Acc>(s.collider->tree());
         if (s.colliderVelocity) mSolidVel = std::make_unique<VelAcc>(s.colliderVelocity->tree());
+        if (s.seaVelocity) mSeaVel = std::make_unique<VelAcc>(s.seaVelocity->tree());
     }
 
     float phi(const openvdb::Coord& ijk) { return mPhi.getValue(ijk); }
@@ -93,13 +94,14 @@ public:
     }
 
     /// Velocity (along @a axis) of the solid at the face on the negative @a axis side of cell
-    /// @a ijk: zero at walls and static colliders, the collider's motion at moving ones.
+    /// @a ijk: zero at walls and static colliders, the collider's motion at moving ones, the
+    /// sea's on a side that opens onto it (DomainSpec::seaSide).
     float solidVelocity(const openvdb::Coord& ijk, int axis)
     {
-        if (!mSolidVel) return 0.0f;
         openvdb::Coord lo = ijk;
         lo[axis] -= 1;
-        if (isWall(ijk) || isWall(lo)) return 0.0f;
+        if (isWall(ijk) || isWall(lo)) return mSeaVel ? mSeaVel->getValue(ijk)[axis] : 0.0f;
+        if (!mSolidVel) return 0.0f;
         if (isReservoir(ijk) || isReservoir(lo)) return 0.0f;
         return mSolidVel->getValue(ijk)[axis];
     }
@@ -111,6 +113,7 @@ private:
     Acc mPhi;
     std::unique_ptr<Acc> mSolid;
     std::unique_ptr<VelAcc> mSolidVel;
+    std::unique_ptr<VelAcc> mSeaVel;
     bool mWall[6];
     float mDx;
     float mLiquidBelow;  ///< phi below which a cell is liquid (-kMinTheta dx)

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <vector>
 
 namespace spindrift {
@@ -40,7 +41,8 @@ double openSideOutflow(const SimState& s, const Scene& scene)
     using namespace openvdb;
     std::vector<int> open;
     for (int side = 0; side < 6; ++side)
-        if (scene.domain.boundary[side] == BoundaryType::Open) open.push_back(side);
+        if (scene.domain.boundary[side] == BoundaryType::Open || scene.domain.seaSide[side])
+            open.push_back(side);
     if (open.empty()) return 0;
     // Only the domain's outermost cell layers on open sides matter: visit the velocity leaves
     // (liquid cells plus a band, no tiles) that touch them.
@@ -51,6 +53,8 @@ double openSideOutflow(const SimState& s, const Scene& scene)
         [&](const tree::LeafManager<const Vec3fTree>::LeafRange& range, double sum) {
             FluidBoundary fb(s, scene);
             tree::ValueAccessor<const Vec3fTree> vel(s.velocity->tree());
+            std::optional<tree::ValueAccessor<const Vec3fTree>> sea;
+            if (s.seaVelocity) sea.emplace(s.seaVelocity->tree());
             for (auto leaf = range.begin(); leaf; ++leaf) {
                 const CoordBBox box = leaf->getNodeBoundingBox();
                 for (int side : open) {
@@ -63,6 +67,11 @@ double openSideOutflow(const SimState& s, const Scene& scene)
                         if (c[a] != layer || !fb.isLiquid(c)) continue;
                         Coord nb = c;
                         nb[a] += dir;
+                        if (scene.domain.seaSide[side]) {
+                            // The sea crosses the side both ways (boundaryLayer's faces).
+                            if (sea) sum += dir * double(sea->getValue(dir < 0 ? c : nb)[a]) * area;
+                            continue;
+                        }
                         if (!fb.isOpenOutside(nb)) continue;
                         // The face between c and nb is stored in the voxel on its + side.
                         const Vec3f u = dir < 0 ? *it : vel.getValue(nb);

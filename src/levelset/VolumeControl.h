@@ -22,9 +22,10 @@ namespace spindrift {
 /// Advances state.volumeErrorIntegral by x dt unless clamped (no wind-up).
 double volumeControlDivergence(SimState& state, const VolumeControlSpec& spec, double dt);
 
-/// Volume per second (m^3/s) that the velocity @a state.velocity carries out of the liquid
-/// cells through open domain sides (negative: inflow). The advection calls it with the u^n it
-/// moves the surface by: liquid that leaves the domain is no loss for volume control to return.
+/// Volume per second (m^3/s) that leaves the liquid cells through open domain sides (outflow
+/// only: nothing beyond them is liquid) and crosses the sides open onto the sea both ways (the
+/// sea's face velocity; negative: inflow). The advection calls it with the u^n it moves the
+/// surface by: liquid that leaves the domain is no loss for volume control to return.
 double openSideOutflow(const SimState& state, const Scene& scene);
 
 /// Two-way coupling: @a particles SPH particles (negative: liquid into spray) moved between the

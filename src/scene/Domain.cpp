@@ -109,7 +109,9 @@ SolverSpec parseSolver(const Json& root)
 Json domainToJson(const DomainSpec& d)
 {
     Json boundary;
-    for (int s = 0; s < 6; ++s) boundary[kSideNames[s]] = nameOf(d.boundary[s], kBoundaryNames);
+    for (int s = 0; s < 6; ++s)
+        boundary[kSideNames[s]] =
+            nameOf(d.seaSide[s] ? BoundaryType::Open : d.boundary[s], kBoundaryNames);
     Json j{{"min", d.min}, {"max", d.max}, {"voxel_size", d.voxelSize}, {"boundary", boundary}};
     if (!d.follow.translate.empty()) j["follow"] = {{"translate", d.follow.translate}};
     if (!d.follow.collider.empty()) j["follow"] = {{"collider", d.follow.collider}};

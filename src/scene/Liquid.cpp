@@ -351,7 +351,7 @@ bool hasOcean(const LiquidSpec& liquid)
                        [](const ShapeSpec& s) { return s.type == ShapeSpec::Type::Ocean; });
 }
 
-void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSpec& physics)
+void resolveOceans(LiquidSpec& liquid, DomainSpec& domain, const PhysicsSpec& physics)
 {
     const auto& g = physics.gravity;
     if (liquid.activeDepth > 0 && !hasOcean(liquid))
@@ -362,14 +362,14 @@ void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSp
         if (!hasOcean(liquid))
             fail("liquid.boundary_layer", "needs an ocean in liquid.initial (the layers relax "
                                           "toward its sea)");
-        // An open side holds p = 0 beyond it, so the sea would drain out through the layer.
+        // An open side behind a layer opens onto the sea (p = 0 beyond it would drain the sea
+        // out through the layer): a wall whose faces move with the sea.
         constexpr int kDomainSide[4] = {0, 1, 4, 5}; // x-, x+, z-, z+ in domain.boundary
         for (int k = 0; k < 4; ++k)
-            if (b.sides[k] && domain.boundary[kDomainSide[k]] == BoundaryType::Open)
-                fail("liquid.boundary_layer.sides",
-                     std::string(kLayerSideNames[k]) +
-                         " is an open side (domain.boundary): the sea would drain out through "
-                         "it; make it a wall (open sides behind a layer are not supported yet)");
+            if (b.sides[k] && domain.boundary[kDomainSide[k]] == BoundaryType::Open) {
+                domain.boundary[kDomainSide[k]] = BoundaryType::Wall;
+                domain.seaSide[kDomainSide[k]] = true;
+            }
         // Layers on opposite sides must leave a working zone between them.
         for (int axis : {0, 2}) {
             const int k = axis == 0 ? 0 : 2;

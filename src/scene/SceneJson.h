@@ -227,7 +227,7 @@ LiquidSpec parseLiquid(const Json& root, const fs::path& baseDir);
 /// True if liquid.initial holds an ocean.
 bool hasOcean(const LiquidSpec& liquid);
 /// Oceans take the domain's floor and extent and gravity's magnitude; checks they fit.
-void resolveOceans(LiquidSpec& liquid, const DomainSpec& domain, const PhysicsSpec& physics);
+void resolveOceans(LiquidSpec& liquid, DomainSpec& domain, const PhysicsSpec& physics);
 std::vector<ShapeSpec> parseShapes(const std::string& path, const Json* list,
                                    const fs::path& baseDir);
 /// One liquid or collider shape; @a extraKeys are allowed beside the shape's own (the caller

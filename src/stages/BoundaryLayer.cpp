@@ -14,7 +14,9 @@
 /// level set has moved and before the forces; the projection then makes the blend divergence
 /// free. Markers inside a layer are deleted (they would correct phi back toward the simulated
 /// surface), and volume control's target follows what the layers bring in or take out.
-/// The work is the layers' leaves only.
+/// An open side behind a layer opens onto the sea (DomainSpec::seaSide): a wall whose faces
+/// move with the sea's velocity, set here, so the waves' water crosses it.
+/// The work is the layers' leaves only (and the sea sides' liquid faces).
 #include "core/Fields.h"
 #include "core/Ocean.h"
 #include "core/RelaxationZone.h"
@@ -26,11 +28,13 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <optional>
 #include <stdexcept>
+#include <vector>
 
 namespace spindrift {
 
@@ -67,8 +71,9 @@ public:
     explicit BoundaryLayerStage(const Scene& scene)
         : mSpec(scene.liquid.boundaryLayer), mSea(firstOcean(scene.liquid)),
           mLevel(firstOcean(scene.liquid).level),
-          mMin(scene.domain.min), mMax(scene.domain.max)
+          mMin(scene.domain.min), mMax(scene.domain.max), mSeaSide(scene.domain.seaSide)
     {
+        for (bool open : mSeaSide) mOpenSides = mOpenSides || open;
     }
     const char* name() const override { return "boundaryLayer"; }
 
@@ -83,6 +88,7 @@ public:
         const double before = liquidVolumeIn(s, region);
         relaxLevelSet(s, t, rate);
         relaxVelocity(s, t, rate);
+        if (mOpenSides) s.seaVelocity = seaSideVelocity(s, t);
         deleteMarkers(s.particles);
         s.volumeTarget += liquidVolumeIn(s, region) - before;
     }
@@ -182,6 +188,54 @@ private:
         });
     }
 
+    /// The sea's normal velocity at time @a t on the faces of the sides that open onto it
+    /// (DomainSpec::seaSide), for the cells next to them that are liquid or within a cell of
+    /// it: the pressure solve and the extrapolation read them as a wall's velocity, so the waves
+    /// and their water cross the side as the layer's weight 1 there says they should.
+    Vec3fGrid::Ptr seaSideVelocity(const SimState& s, double t) const
+    {
+        struct Face {
+            Coord voxel;
+            float u;
+        };
+        auto grid = Vec3fGrid::create(Vec3f(0));
+        grid->setTransform(s.xform->copy());
+        grid->setGridClass(GRID_STAGGERED);
+        tree::ValueAccessor<Vec3fTree> out(grid->tree());
+        const float near = float(s.voxelSize());
+        for (int side : {0, 1, 4, 5}) {
+            if (!mSeaSide[side]) continue;
+            const int a = side / 2, b = a == 0 ? 2 : 0;
+            const int inside = side % 2 == 0 ? 0 : s.cells[a] - 1;
+            const int faceIndex = side % 2 == 0 ? 0 : s.cells[a];
+            std::vector<std::vector<Face>> columns(size_t(s.cells[b]));
+            tbb::parallel_for(0, s.cells[b], [&](int n) {
+                tree::ValueAccessor<const FloatTree> phi(s.surface->tree());
+                Coord c;
+                c[a] = inside;
+                c[b] = n;
+                std::optional<OceanField::Column> col;
+                for (c[1] = s.reservoirTop; c[1] < s.cells[1]; ++c[1]) {
+                    if (!(phi.getValue(c) < near)) continue;
+                    Coord f = c;
+                    f[a] = faceIndex;
+                    Vec3d face = f.asVec3d();
+                    face[a] -= 0.5;
+                    const Vec3d p = s.xform->indexToWorld(face);
+                    if (!col) col = mSea.column(p[0], p[2], t);
+                    columns[size_t(n)].push_back({f, float(mSea.velocity(*col, p[1], a))});
+                }
+            });
+            for (const auto& column : columns)
+                for (const Face& f : column) {
+                    Vec3f u = out.getValue(f.voxel);
+                    u[a] = f.u;
+                    out.setValue(f.voxel, u);
+                }
+        }
+        return grid;
+    }
+
     void deleteMarkers(ParticleSet& p) const
     {
         if (p.empty()) return;
@@ -201,6 +255,8 @@ private:
     OceanField mSea;
     double mLevel; ///< the sea's still level (m)
     Vec3 mMin, mMax;
+    std::array<bool, 6> mSeaSide;
+    bool mOpenSides = false;
 };
 
 } // namespace

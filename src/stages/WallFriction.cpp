@@ -30,7 +30,9 @@ public:
     explicit WallFrictionStage(const Scene& scene)
         : mKeep(float(1.0 - scene.physics.wallFriction))
     {
-        for (int i = 0; i < 6; ++i) mWall[i] = scene.domain.boundary[i] == BoundaryType::Wall;
+        // A side open onto the sea is a wall to the solve only: the sea slides past it.
+        for (int i = 0; i < 6; ++i)
+            mWall[i] = scene.domain.boundary[i] == BoundaryType::Wall && !scene.domain.seaSide[i];
     }
     const char* name() const override { return "wallFriction"; }
 
