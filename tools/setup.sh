@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Install what is missing (Debian 12 packages), configure a Release build in build/, and build.
 # Idempotent: packages already installed are left alone; a configured build is reused.
+# --tests also installs what only the tests use (Blender, for the add-on's import test).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${SPINDRIFT_BUILD_DIR:-$root/build}
@@ -9,6 +10,7 @@ packages=(cmake make g++ ccache pkg-config
           libopenvdb-dev libboost-iostreams-dev libtbb-dev libeigen3-dev libblosc-dev
           nlohmann-json3-dev libcli11-dev libpng-dev libassimp-dev libgtest-dev libopenvdb-tools
           gnuplot-nox)
+[ "${1:-}" = "--tests" ] && packages+=(blender)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -89,4 +89,9 @@ Image renderFrameImage(const std::string& frameVdb, const RenderCamera& camera, 
 void renderFramePreview(const std::string& frameVdb, const std::string& png,
                         const RenderCamera& camera, int width, int height);
 
+/// A contact sheet of the PNGs @a pngs (in order; at most kSheetFrames of them, evenly spaced
+/// from first to last) written to @a sheet: what `spindrift run` makes of its previews.
+constexpr int kSheetFrames = 24;
+void writeContactSheet(const std::vector<std::string>& pngs, const std::string& sheet);
+
 } // namespace spindrift

@@ -27,6 +27,8 @@ struct RunResult {
     std::string outDir;
     int firstFrame = 1;  ///< first frame computed by this run (after a resume: the next one)
     int lastFrame = 0;   ///< last frame written
+    /// output.preview: DIR/preview/contact_sheet.png of the run's previews ("" without them).
+    std::string contactSheet;
 };
 
 /// Run @a scene. Throws InputError (bad input, e.g. no checkpoint to resume), SimulationError

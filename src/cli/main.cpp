@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 /// @file main.cpp
-/// @brief The `spindrift` command line: run, check, spray, render, bench, verify.
+/// @brief The `spindrift` command line: run, check, spray, render, export, bench, verify.
 ///
 /// Exit codes: 0 success, 2 bad input (scene, files, flags), 1 a failure during the run,
 /// 130 interrupted (the frame in progress is discarded; finished frames stay intact).
@@ -8,6 +8,7 @@
 
 #include <spindrift/Bench.h>
 #include <spindrift/Estimate.h>
+#include <spindrift/Export.h>
 #include <spindrift/Render.h>
 #include <spindrift/Run.h>
 #include <spindrift/SprayPost.h>
@@ -40,7 +41,10 @@ enum Exit { kOk = 0, kFailure = 1, kBadInput = 2, kInterrupted = 130 };
 std::atomic<bool> gInterrupt{false};
 extern "C" void onSignal(int) { gInterrupt.store(true); }
 
-/// The default scene: $SPINDRIFT_SCENES, the source tree's scenes/, or ../scenes beside the binary.
+/// The default scene: a dam break striking a block, two-way coupled spray and foam, previews.
+constexpr const char* kDefaultScene = "dam_break_spray.json";
+
+/// The default scene from $SPINDRIFT_SCENES, the source tree's scenes/, or ../scenes beside the binary.
 std::string defaultScenePath(const char* argv0)
 {
     std::vector<fs::path> dirs;
@@ -51,8 +55,9 @@ std::string defaultScenePath(const char* argv0)
     if (!ec) dirs.push_back(exe.parent_path().parent_path() / "scenes");
     (void)argv0;
     for (const auto& d : dirs)
-        if (fs::is_regular_file(d / "dam_break.json")) return (d / "dam_break.json").string();
-    throw InputError("no scene given and the default scene scenes/dam_break.json was not found");
+        if (fs::is_regular_file(d / kDefaultScene)) return (d / kDefaultScene).string();
+    throw InputError(std::string("no scene given and the default scene scenes/") + kDefaultScene +
+                     " was not found");
 }
 
 void printEstimate(const Scene& scene, const CellEstimate& e)
@@ -146,7 +151,7 @@ int main(int argc, char** argv)
     double maxCells = kDefaultMaxCells, maxMemory = 0;
 
     CLI::App* run = app.add_subcommand("run", "Simulate a scene and write its VDB cache");
-    run->add_option("scene", scenePath, "Scene file (default: scenes/dam_break.json)");
+    run->add_option("scene", scenePath, "Scene file (default: scenes/dam_break_spray.json)");
     run->add_option("--out", outDir, "Cache folder (default: the scene's output.dir)");
     run->add_option("--frames", frames, "Number of frames (default: the scene's time.frames)")
         ->check(CLI::PositiveNumber);
@@ -259,6 +264,17 @@ int main(int argc, char** argv)
         ->check(CLI::Range(16, 16384));
     render->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
+
+    ExportOptions exportOptions;
+    std::string exportFrames;
+    CLI::App* exporter = app.add_subcommand(
+        "export", "Write a cache's particles (spray, foam, bubbles, mist) as per-frame PLY files");
+    exporter->add_option("cache", exportOptions.cacheDir, "Cache folder with <name>.####.vdb")
+        ->required();
+    exporter->add_option("--points", exportOptions.points, "Format of the particles: ply (default)");
+    exporter->add_option("--out", exportOptions.outDir,
+                         "Folder for <name>_<group>.####.ply (default: CACHE/points)");
+    exporter->add_option("--frames", exportFrames, "A-B: the frames to export (default: all)");
 
     CLI::App* check = app.add_subcommand("check", "Validate a scene, print it resolved, estimate cost");
     check->add_option("scene", scenePath, "Scene file")->required();
@@ -387,6 +403,28 @@ int main(int argc, char** argv)
         });
     }
 
+    if (*exporter) {  // needs no scene: everything comes from the cache
+        std::signal(SIGINT, onSignal);
+        std::signal(SIGTERM, onSignal);
+        return runGuarded("export", [&] {
+            if (!exportFrames.empty())
+                parseFrameRange(exportFrames, exportOptions.first, exportOptions.last);
+            exportOptions.interrupt = &gInterrupt;
+            exportOptions.onFrame = [](int i, int n, int frame) {
+                std::fprintf(stderr, "export frame %d (%d/%d)\n", frame, i, n);
+            };
+            const ExportResult r = runExport(exportOptions);
+            std::string groups;
+            for (const std::string& g : r.groups) groups += (groups.empty() ? "" : ", ") + g;
+            std::printf("export: %s (%d frames of %s_<group>.####.ply; groups: %s; %llu "
+                        "particles)\n",
+                        r.outDir.c_str(), r.frames, r.name.c_str(),
+                        groups.empty() ? "none" : groups.c_str(),
+                        static_cast<unsigned long long>(r.particles));
+            return int(kOk);
+        });
+    }
+
     cli::Progress progress;
     try {
         if (scenePath.empty()) scenePath = defaultScenePath(argv[0]);
@@ -448,6 +486,7 @@ int main(int argc, char** argv)
                          r.outDir.c_str());
         std::printf("cache: %s (frames %d..%d of %s.####.vdb), report: %s/report.json\n",
                     r.outDir.c_str(), 1, r.lastFrame, scene.name.c_str(), r.outDir.c_str());
+        if (!r.contactSheet.empty()) std::printf("contact sheet: %s\n", r.contactSheet.c_str());
         return kOk;
     } catch (const Interrupted&) {
         progress.finish();

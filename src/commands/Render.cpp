@@ -12,6 +12,7 @@
 #include <spindrift/Scene.h>
 #include <spindrift/Simulation.h>
 
+#include "io/CacheFrames.h"
 #include "io/Png.h"
 
 #include <openvdb/io/File.h>
@@ -32,7 +33,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
-#include <map>
 #include <memory>
 #include <optional>
 
@@ -73,39 +73,6 @@ bool parseInt(const std::string& s, int& out)
     if (errno != 0 || !end || *end != '\0' || v > std::numeric_limits<int>::max()) return false;
     out = int(v);
     return true;
-}
-
-// ---------------------------------------------------------------- the cache's frames
-
-struct CacheFrames {
-    std::string name;
-    std::vector<int> frames;  ///< ascending
-};
-
-/// `<name>.<FFFF>.vdb` files of @a dir, grouped by name; the name with most frames wins.
-CacheFrames findFrames(const std::string& dir)
-{
-    std::map<std::string, std::vector<int>> byName;
-    std::error_code ec;
-    for (const auto& entry : fs::directory_iterator(dir, ec)) {
-        const std::string f = entry.path().filename().string();
-        if (f.empty() || f[0] == '.' || f.size() < 10 || f.compare(f.size() - 4, 4, ".vdb") != 0)
-            continue;
-        const std::string stem = f.substr(0, f.size() - 4);
-        const size_t dot = stem.rfind('.');
-        if (dot == std::string::npos || dot == 0) continue;
-        const std::string name = stem.substr(0, dot), digits = stem.substr(dot + 1);
-        int frame = 0;
-        if (digits.size() < 4 || !parseInt(digits, frame) || frame < 1) continue;
-        // Spray of `spindrift spray` sits beside the frames; it is drawn with them.
-        if (name.size() >= 6 && name.compare(name.size() - 6, 6, "_spray") == 0) continue;
-        byName[name].push_back(frame);
-    }
-    CacheFrames best;
-    for (auto& [name, frames] : byName)
-        if (frames.size() > best.frames.size()) best = {name, frames};
-    std::sort(best.frames.begin(), best.frames.end());
-    return best;
 }
 
 std::string pngPath(const std::string& dir, const std::string& name, int frame)
@@ -627,6 +594,21 @@ void renderFramePreview(const std::string& frameVdb, const std::string& png,
     const fs::path parent = fs::path(png).parent_path();
     if (!parent.empty()) fs::create_directories(parent, ec);
     writePng(png, image);
+}
+
+void writeContactSheet(const std::vector<std::string>& pngs, const std::string& sheet)
+{
+    if (pngs.empty()) return;
+    const size_t n = std::min(pngs.size(), size_t(kSheetFrames));
+    std::vector<Image> thumbs;
+    for (size_t k = 0; k < n; ++k) {
+        const size_t i = n == 1 ? 0 : k * (pngs.size() - 1) / (n - 1);
+        const Image image = readPng(pngs[i]);
+        const int h = std::max(1, int(std::lround(double(kThumbWidth) * image.height /
+                                                   std::max(1, image.width))));
+        thumbs.push_back(thumbnail(image, kThumbWidth, h));
+    }
+    writePng(sheet, contactSheet(thumbs));
 }
 
 RenderResult runRender(const RenderOptions& options)

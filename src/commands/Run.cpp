@@ -147,6 +147,16 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
         secondsPerFrame += (stats.wallSeconds - secondsPerFrame) / computed;
     }
     writer.finish();
+    if (scene.output.preview && scene.wantsChannel("surface") && result.lastFrame > 0) {
+        std::vector<std::string> previews;
+        for (int frame = 1; frame <= result.lastFrame; ++frame)
+            if (fs::exists(previewPath(scene, frame))) previews.push_back(previewPath(scene, frame));
+        if (!previews.empty()) {
+            result.contactSheet =
+                (fs::path(scene.output.dir) / "preview" / "contact_sheet.png").string();
+            writeContactSheet(previews, result.contactSheet);
+        }
+    }
     return result;
 }
 

@@ -14,7 +14,8 @@ OUT.json holds {"ok": false, "error": ..., "traceback": ...} when it could be wr
 OUT.json:
   ok, blender_version, addon, cache_dir, scene_name, first_frame, last_frame, frame (scene),
   cache_frame, voxel_size, half_voxel_fix (the offset the add-on put on the surface's volume
-  object, Spindrift axes, m), objects {role: object name}, messages [the add-on's messages],
+  object, Spindrift axes, m), objects {role: object name}, messages [import_cache's messages],
+  log [every add-on message of the run, the frame handler's too],
   surface / ocean: null or {object, grid, vertices, faces, triangles, quads, other_faces, edges,
     boundary_edges (edges of one face), nonmanifold_edges (edges of 3+ faces), loose_edges
     (edges of no face), open_edges (all edges not shared by exactly two faces),
@@ -29,13 +30,12 @@ OUT.json:
 
 import importlib.util
 import json
-import math
 import os
 import sys
 import traceback
 
 import bpy
-from mathutils import Matrix, Vector
+from mathutils import Vector
 
 
 def _args():
@@ -54,6 +54,7 @@ def _load_addon():
     path = os.path.normpath(path)
     if not os.path.isfile(path):
         raise FileNotFoundError("add-on not found: %s" % path)
+    sys.dont_write_bytecode = True   # leave no __pycache__ in the repository
     spec = importlib.util.spec_from_file_location("spindrift_blender", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules["spindrift_blender"] = module
@@ -235,6 +236,7 @@ def main():
         out["ocean"] = _surface_report(sb, root, made["ocean"], "ocean", depsgraph)
     for g, o in made["points"].items():
         out["points"][g] = _points_report(sb, root, g, o, depsgraph)
+    out["log"] = list(getattr(sb, "LOG", []))   # also the frame handler's messages
     with open(out_path, "w") as f:
         json.dump(out, f, indent=1)
     print("check_import: wrote %s" % out_path)
