@@ -44,7 +44,8 @@ extern "C" void onSignal(int) { gInterrupt.store(true); }
 /// The default scene: a dam break striking a block, two-way coupled spray and foam, previews.
 constexpr const char* kDefaultScene = "dam_break_spray.json";
 
-/// The default scene from $SPINDRIFT_SCENES, the source tree's scenes/, or ../scenes beside the binary.
+/// The default scene from $SPINDRIFT_SCENES, the source tree's scenes/, or ../scenes or
+/// ../share/spindrift/scenes beside the binary (an installed tree).
 std::string defaultScenePath(const char* argv0)
 {
     std::vector<fs::path> dirs;
@@ -52,7 +53,10 @@ std::string defaultScenePath(const char* argv0)
     dirs.emplace_back(SPINDRIFT_SCENES_DIR);
     std::error_code ec;
     const fs::path exe = fs::canonical("/proc/self/exe", ec);
-    if (!ec) dirs.push_back(exe.parent_path().parent_path() / "scenes");
+    if (!ec) {
+        dirs.push_back(exe.parent_path().parent_path() / "scenes");
+        dirs.push_back(exe.parent_path().parent_path() / "share" / "spindrift" / "scenes");
+    }
     (void)argv0;
     for (const auto& d : dirs)
         if (fs::is_regular_file(d / kDefaultScene)) return (d / kDefaultScene).string();
