@@ -9,7 +9,7 @@ build=${SPINDRIFT_BUILD_DIR:-$root/build}
 packages=(cmake make g++ ccache pkg-config
           libopenvdb-dev libboost-iostreams-dev libtbb-dev libeigen3-dev libblosc-dev
           nlohmann-json3-dev libcli11-dev libpng-dev libassimp-dev libgtest-dev libopenvdb-tools
-          gnuplot-nox)
+          gnuplot-nox pybind11-dev python3-dev python3-numpy)
 [ "${1:-}" = "--tests" ] && packages+=(blender)
 missing=()
 for p in "${packages[@]}"; do

@@ -1,6 +1,6 @@
 # ctest -P script: install the build tree into a fresh prefix, configure and build a consumer
 # project against it with find_package(Spindrift), run it on a scene, and run the installed CLI.
-#   -DBUILD=<build dir> -DSOURCE=<source dir> -DWORK=<scratch dir>
+#   -DBUILD=<build dir> -DSOURCE=<source dir> -DWORK=<scratch dir> [-DPYTHON=<python3>]
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK})
 function(run)
@@ -28,3 +28,17 @@ file(WRITE ${WORK}/tank.json [=[
 run(${WORK}/consumer/step_scene ${WORK}/tank.json 3)
 # The installed CLI runs on its own, its library found beside it.
 run(${WORK}/prefix/bin/spindrift check ${WORK}/tank.json)
+# The installed Python module imports from the prefix (its library found beside it).
+if(PYTHON)
+  file(GLOB module ${WORK}/prefix/lib*/python3/dist-packages/spindrift*.so)
+  if(NOT module)
+    message(FATAL_ERROR "not installed: the spindrift Python module")
+  endif()
+  get_filename_component(moduleDir ${module} DIRECTORY)
+  # (A file, not -c: run()'s arguments are a list, and a ';' would split the program.)
+  file(WRITE ${WORK}/check.py "import spindrift\n"
+       "scene = spindrift.load_scene('${WORK}/tank.json')\n"
+       "assert scene.name == 'tank' and scene.frames == 3, scene\n"
+       "print('python module', spindrift.__version__, scene)\n")
+  run(${CMAKE_COMMAND} -E env PYTHONPATH=${moduleDir} ${PYTHON} ${WORK}/check.py)
+endif()
