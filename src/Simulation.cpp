@@ -283,10 +283,11 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     using Clock = std::chrono::steady_clock;
     const auto frameStart = Clock::now();
     FrameStats stats;
-    stats.frame = mState.frame + 1;
+    const int framesDone = mState.frame + 1;
+    stats.frame = cacheFrame(framesDone);
     std::vector<double> stageSeconds(mStages.size(), 0.0);
 
-    const double frameEnd = double(stats.frame) / mScene.time.fps;
+    const double frameEnd = double(framesDone) / mScene.time.fps;
     const double frameBegin = mState.time;
     const double dx = mState.voxelSize();
     while (mState.time < frameEnd - 1e-12 * frameEnd) {
@@ -349,13 +350,36 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
         if (onSubstep) onSubstep(stats.substeps);
     }
     if (mOneWay) advanceOneWaySpray(frameBegin, frameEnd, interrupted, stats);
-    mState.frame = stats.frame;
+    mState.frame = framesDone;
 
-    stats.time = mState.time;
-    stats.maxVelocity = std::max(liquidSpeed(mState, mScene), maxSprayVelocity());
     for (size_t i = 0; i < mStages.size(); ++i)
         stats.stageSeconds.insert(stats.stageSeconds.begin() + i,
                                   {mStages[i]->name(), stageSeconds[i]});
+    measure(stats);
+    if (!mVolumeWarned) {
+        stats.volumeWarning =
+            volumeWarning(mScene, mState, stats.frame, stats.liquidVolume);
+        mVolumeWarned = !stats.volumeWarning.empty(); // once a run: report.json has the volumes
+    }
+    checkVolumeHeld(stats);
+    stats.wallSeconds = std::chrono::duration<double>(Clock::now() - frameStart).count();
+    stats.peakMemoryMB = peakMemoryMB();
+    return stats;
+}
+
+FrameStats Simulation::currentStats() const
+{
+    FrameStats stats;
+    stats.frame = cacheFrame(mState.frame);
+    measure(stats);
+    stats.peakMemoryMB = peakMemoryMB();
+    return stats;
+}
+
+void Simulation::measure(FrameStats& stats) const
+{
+    stats.time = mState.time;
+    stats.maxVelocity = std::max(liquidSpeed(mState, mScene), maxSprayVelocity());
     stats.liquidVoxels = mState.surface->activeVoxelCount();
     stats.markerParticles = mState.particles.count(ParticleKind::Negative) +
                             mState.particles.count(ParticleKind::Positive);
@@ -371,15 +395,6 @@ FrameStats Simulation::advanceFrame(const std::function<bool()>& interrupted,
     stats.velocityVoxels = mState.velocity->activeVoxelCount();
     stats.liquidVolume = liquidVolume(mState);
     stats.volumeTarget = mState.volumeTarget;
-    if (!mVolumeWarned) {
-        stats.volumeWarning =
-            volumeWarning(mScene, mState, stats.frame, stats.liquidVolume);
-        mVolumeWarned = !stats.volumeWarning.empty(); // once a run: report.json has the volumes
-    }
-    checkVolumeHeld(stats);
-    stats.wallSeconds = std::chrono::duration<double>(Clock::now() - frameStart).count();
-    stats.peakMemoryMB = peakMemoryMB();
-    return stats;
 }
 
 } // namespace spindrift

@@ -76,10 +76,11 @@ TEST(Cache, FramesCarryNamedGridsClassesTransformAndMetadata)
     TempDir dir("cache");
     const Scene scene = loadScene(dir.write("tiny.json", tinyScene("tiny", 2)));
     const RunResult r = runScene(scene, {});
-    ASSERT_EQ(r.lastFrame, 2);
+    // Two frames simulated: frame 1 is the start (t = 0), frames 2 and 3 follow.
+    ASSERT_EQ(r.lastFrame, 3);
     EXPECT_EQ(r.outDir, (dir.path / "cache").string());
 
-    for (int frame = 1; frame <= 2; ++frame) {
+    for (int frame = 1; frame <= 3; ++frame) {
         const std::string path = framePath(r.outDir, "tiny", frame);
         ASSERT_TRUE(fs::exists(path)) << path;
         openvdb::MetaMap::Ptr meta;
@@ -89,7 +90,8 @@ TEST(Cache, FramesCarryNamedGridsClassesTransformAndMetadata)
         auto mac = gridNamed<openvdb::Vec3fGrid>(*grids, "vel_mac");
         auto pressure = gridNamed<openvdb::FloatGrid>(*grids, "pressure");
         ASSERT_TRUE(surface && vel && mac && pressure);
-        EXPECT_GT(pressure->activeVoxelCount(), 0u);  // on the liquid cells
+        // On the liquid cells, once a step has solved for it (frame 1 is the start).
+        EXPECT_EQ(pressure->activeVoxelCount() > 0, frame > 1);
         EXPECT_EQ(gridNamed<openvdb::FloatGrid>(*grids, "collider"), nullptr); // not requested
         EXPECT_EQ(surface->getGridClass(), openvdb::GRID_LEVEL_SET);
         EXPECT_EQ(mac->getGridClass(), openvdb::GRID_STAGGERED);
@@ -101,7 +103,7 @@ TEST(Cache, FramesCarryNamedGridsClassesTransformAndMetadata)
         EXPECT_NEAR(c.y(), 0.02, 1e-12);
         EXPECT_TRUE(surface->transform() == vel->transform());
         EXPECT_EQ(meta->metaValue<int32_t>("frame"), frame);
-        EXPECT_NEAR(meta->metaValue<double>("time"), frame / 24.0, 1e-9);
+        EXPECT_NEAR(meta->metaValue<double>("time"), (frame - 1) / 24.0, 1e-9);
         EXPECT_EQ(meta->metaValue<double>("fps"), 24.0);
         EXPECT_EQ(meta->metaValue<double>("voxel_size"), 0.04);
         EXPECT_EQ(meta->metaValue<std::string>("scene_name"), "tiny");
@@ -110,7 +112,7 @@ TEST(Cache, FramesCarryNamedGridsClassesTransformAndMetadata)
     // Framing: 4-digit padding starting at 0001, and nothing else that looks like a frame.
     EXPECT_TRUE(fs::exists(dir.path / "cache/tiny.0001.vdb"));
     EXPECT_FALSE(fs::exists(dir.path / "cache/tiny.0000.vdb"));
-    EXPECT_FALSE(fs::exists(dir.path / "cache/tiny.0003.vdb"));
+    EXPECT_FALSE(fs::exists(dir.path / "cache/tiny.0004.vdb"));
 }
 
 TEST(Cache, CellCentredVelocityIsTheMeanOfTheTwoFaces)
@@ -141,22 +143,25 @@ TEST(Report, ListsEveryFrameWithStageTimesAndDiagnostics)
     const RunResult r = runScene(scene, {});
     std::ifstream in(fs::path(r.outDir) / "report.json");
     const nlohmann::json report = nlohmann::json::parse(in);
-    ASSERT_EQ(report["frames"].size(), 3u);
+    // The start (frame 1, t = 0, no substep) and the three frames simulated.
+    ASSERT_EQ(report["frames"].size(), 4u);
     EXPECT_EQ(report["scene"], "tiny");
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < 4; ++i) {
         const auto& f = report["frames"][i];
         EXPECT_EQ(f["frame"], i + 1);
-        EXPECT_GE(f["substeps"].get<int>(), 1);
-        EXPECT_TRUE(f["stage_seconds"].contains("advect"));
+        EXPECT_NEAR(f["time"].get<double>(), i / 24.0, 1e-9);
+        EXPECT_EQ(f["substeps"].get<int>() >= 1, i > 0);
+        EXPECT_EQ(f["stage_seconds"].contains("advect"), i > 0);
         EXPECT_GT(f["liquid_volume"].get<double>(), 0.0);
         EXPECT_GT(f["peak_memory_mb"].get<double>(), 0.0);
         EXPECT_TRUE(f.contains("pressure") && f["pressure"].contains("iterations"));
         EXPECT_TRUE(f["particles"].contains("spray"));
     }
-    // Initial column is 0.16 x 0.16 x 0.32 m; the reported volume at frame 1 is that volume to
-    // within a few percent (level-set discretisation on 4 cm voxels).
-    EXPECT_NEAR(report["frames"][0]["liquid_volume"].get<double>(), 0.16 * 0.16 * 0.32,
-                0.1 * 0.16 * 0.16 * 0.32);
+    // Initial column is 0.16 x 0.16 x 0.32 m; the reported volume at frames 1 (the start) and 2
+    // is that volume to within a few percent (level-set discretisation on 4 cm voxels).
+    for (int i : {0, 1})
+        EXPECT_NEAR(report["frames"][i]["liquid_volume"].get<double>(), 0.16 * 0.16 * 0.32,
+                    0.1 * 0.16 * 0.16 * 0.32);
 }
 
 TEST(Resume, ResumedRunReproducesUninterruptedFrames)
@@ -169,14 +174,14 @@ TEST(Resume, ResumedRunReproducesUninterruptedFrames)
     RunOptions firstHalf;
     firstHalf.frames = 2;
     runScene(sb, firstHalf);
-    ASSERT_FALSE(fs::exists(framePath(sb.output.dir, "tiny", 3)));
+    ASSERT_FALSE(fs::exists(framePath(sb.output.dir, "tiny", 4)));
     RunOptions rest;
     rest.resume = true;
     const RunResult r = runScene(sb, rest);
-    EXPECT_EQ(r.firstFrame, 3);
-    EXPECT_EQ(r.lastFrame, 4);
+    EXPECT_EQ(r.firstFrame, 4);
+    EXPECT_EQ(r.lastFrame, 5);
 
-    for (int frame = 3; frame <= 4; ++frame) {
+    for (int frame = 4; frame <= 5; ++frame) {
         auto ga = readAll(framePath(sa.output.dir, "tiny", frame));
         auto gb = readAll(framePath(sb.output.dir, "tiny", frame));
         auto phiA = gridNamed<openvdb::FloatGrid>(*ga, "surface");
@@ -189,7 +194,7 @@ TEST(Resume, ResumedRunReproducesUninterruptedFrames)
         EXPECT_LT(maxDifference(*uA, *uB), 1e-4) << "frame " << frame;
     }
     std::ifstream in(fs::path(sb.output.dir) / "report.json");
-    EXPECT_EQ(nlohmann::json::parse(in)["frames"].size(), 4u);
+    EXPECT_EQ(nlohmann::json::parse(in)["frames"].size(), 5u);
 }
 
 TEST(Resume, CheckpointOfAnotherSceneIsRefused)
@@ -300,6 +305,6 @@ TEST(Cache, EachFrameIsReportedOnlyOnceItsFileAndCheckpointAreInPlace)
         EXPECT_EQ(nlohmann::json::parse(in)["frames"].size(), size_t(stats.frame));
     };
     const RunResult r = runScene(scene, options);
-    EXPECT_EQ(r.lastFrame, 3);
-    EXPECT_EQ(reported, (std::vector<int>{1, 2, 3}));
+    EXPECT_EQ(r.lastFrame, 4);
+    EXPECT_EQ(reported, (std::vector<int>{1, 2, 3, 4}));
 }

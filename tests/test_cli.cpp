@@ -2,6 +2,8 @@
 /// The `spindrift` command line as a user meets it: exit codes, one-line errors, interruption.
 #include "TestUtil.h"
 
+#include <spindrift/Simulation.h>
+
 #include <openvdb/io/File.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
@@ -223,10 +225,10 @@ TEST(Cli, RunWritesCacheAndSaysWhere)
     std::string out;
     ASSERT_EQ(runCli({"run", scene, "--out", (dir.path / "elsewhere").string(), "--threads", "1"},
                      out, dir.path), 0) << out;
-    EXPECT_TRUE(fs::exists(dir.path / "elsewhere/tiny.0002.vdb"));
+    EXPECT_TRUE(fs::exists(dir.path / "elsewhere/tiny.0003.vdb")); // the start and 2 frames
     EXPECT_TRUE(fs::exists(dir.path / "elsewhere/report.json"));
     EXPECT_NE(out.find((dir.path / "elsewhere").string()), std::string::npos) << out;
-    EXPECT_NE(out.find("frame 2/2"), std::string::npos) << out;  // log lines off a terminal
+    EXPECT_NE(out.find("frame 3/3"), std::string::npos) << out;  // log lines off a terminal
 }
 
 TEST(Cli, ResolutionScaleHalvesTheVoxelSize)
@@ -252,7 +254,9 @@ TEST(Cli, SolverBlowUpExitsOneAndKeepsNoNaNFrame)
     std::string out;
     EXPECT_EQ(runCli({"run", scene}, out, dir.path), 1) << out;
     EXPECT_NE(out.find("NaN"), std::string::npos) << out;
-    EXPECT_FALSE(fs::exists(dir.path / "cache/nan.0001.vdb"));
+    // Frame 1 is the start, finite; the frame that blew up is not written.
+    EXPECT_TRUE(fs::exists(dir.path / "cache/nan.0001.vdb"));
+    EXPECT_FALSE(fs::exists(dir.path / "cache/nan.0002.vdb"));
 }
 
 TEST(Cli, InterruptExits130AndResumeFinishes)
@@ -271,8 +275,10 @@ TEST(Cli, InterruptExits130AndResumeFinishes)
         EXPECT_NE(e.path().extension(), ".tmp") << e.path();  // nothing half-written remains
     std::string out;
     ASSERT_EQ(runCli({"run", scene, "--frames", "6", "--resume"}, out, dir.path), 0) << out;
-    for (int f = 1; f <= 6; ++f)
+    // The start (frame 1) and the 6 frames simulated.
+    for (int f = 1; f <= 7; ++f)
         EXPECT_TRUE(fs::exists(dir.path / ("cache/slow.000" + std::to_string(f) + ".vdb")));
+    EXPECT_FALSE(fs::exists(dir.path / "cache/slow.0008.vdb"));
 }
 
 TEST(Cli, KilledRunLeavesOnlyCompleteFrames)

@@ -3,6 +3,8 @@
 /// shapes whose velocity enters the Neumann condition, VDB file sequences, OBJ/PLY meshes (closed
 /// and open).
 #include "TestUtil.h"
+#include <spindrift/Cache.h>
+#include <spindrift/Run.h>
 
 #include <spindrift/Assets.h>
 #include <spindrift/Estimate.h>
@@ -242,6 +244,46 @@ TEST(Colliders, SequenceFloorHoldsAFallingDrop)
     } catch (const InputError& e) {
         EXPECT_NE(std::string(e.what()).find("plate.0007.vdb"), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("colliders[0].file"), std::string::npos) << e.what();
+    }
+}
+
+TEST(OneClock, ColliderFileFAndCacheFrameFHoldTheSameInstant)
+{
+    // One clock for inputs and outputs (Houdini's): frame F is t = (F - 1) / fps. A plate rising
+    // 5 mm a frame, written as plate.0001.vdb (t = 0) ... plate.0007.vdb; a run of 6 frames needs
+    // exactly those 7 files, and the cache's frame F holds the plate of file F (a clock one frame
+    // apart would put it a quarter of a cell off).
+    openvdb::initialize();
+    test::TempDir dir("clock");
+    auto top = [](int file) { return 0.08 + 0.005 * (file - 1) + 0.03; };
+    for (int n = 1; n <= 7; ++n)
+        writeRotatedBoxVdb(dir, Vec3d(-0.1, top(n) - 0.03, -0.1), Vec3d(0.42, top(n), 0.42),
+                           "plate.000" + std::to_string(n) + ".vdb");
+    const Scene scene = parseScene(R"({ "name": "clock",
+        "domain": { "max": [0.32, 0.48, 0.32], "voxel_size": 0.02 },
+        "time": { "fps": 24, "frames": 6 },
+        "liquid": { "initial": [ { "type": "box", "min": [0, 0.2, 0], "max": [0.1, 0.3, 0.1] } ] },
+        "colliders": [ { "type": "vdb", "file": "plate.$F4.vdb", "grid": "rock" } ],
+        "output": { "dir": "cache", "channels": ["surface", "collider"] } })",
+                                   dir.path.string());
+    const RunResult r = runScene(scene, RunOptions());
+    ASSERT_EQ(r.lastFrame, 7);
+    const double dx = 0.02;
+    for (int f = 1; f <= 7; ++f) {
+        openvdb::io::File file(framePath(r.outDir, "clock", f));
+        file.open();
+        EXPECT_NEAR(file.getMetadata()->metaValue<double>("time"), (f - 1) / 24.0, 1e-9);
+        auto solid = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("collider"));
+        file.close();
+        // The plate's top along a column in the middle: the zero crossing from inside it.
+        auto acc = solid->getConstAccessor();
+        double y = -1;
+        for (int j = 0; j + 1 < 24 && y < 0; ++j) {
+            const float a = acc.getValue(openvdb::Coord(8, j, 8));
+            const float b = acc.getValue(openvdb::Coord(8, j + 1, 8));
+            if (a < 0 && b >= 0) y = (j + 0.5) * dx + dx * a / (a - b);
+        }
+        EXPECT_NEAR(y, top(f), 1e-3) << "cache frame " << f << " against plate." << f;
     }
 }
 

@@ -110,7 +110,7 @@ TEST(OneWayCoupling, PostProcessOverTheCacheGivesTheInRunSpray)
     post.cacheDir = run.outDir;
     post.outDir = (dir.path / "post").string();
     const SprayPostResult r = runSprayPost(scene, post);
-    ASSERT_EQ(r.frames, 8);
+    ASSERT_EQ(r.frames, cacheFrame(8)); // the start and the 8 frames simulated
     auto read = [](const std::string& path, const char* grid) {
         openvdb::io::File file(path);
         file.open(false);
@@ -123,7 +123,7 @@ TEST(OneWayCoupling, PostProcessOverTheCacheGivesTheInRunSpray)
         return byId;
     };
     size_t compared = 0;
-    for (int f = 1; f <= 8; ++f) {
+    for (int f = 1; f <= cacheFrame(8); ++f) {
         const auto inRun = read(framePath(run.outDir, scene.name, f), "spray");
         const auto postRun = read(sprayFramePath(post.outDir, scene.name, f), "spray");
         ASSERT_EQ(inRun.size(), postRun.size()) << "frame " << f;

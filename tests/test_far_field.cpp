@@ -207,7 +207,7 @@ TEST(FarField, FramesCarryTheSeaAndItsMaskAndTheSeaMeshBesideTheSurfaces)
     const Scene scene = parseScene(text, "/");
     runScene(scene, RunOptions());
     openvdb::initialize();
-    for (int f : {1, 2}) {
+    for (int f : {1, 2, 3}) {
         openvdb::io::File file(framePath(dir.path.string(), "farcache", f));
         file.open();
         ASSERT_TRUE(file.hasGrid("surface"));
@@ -231,7 +231,7 @@ TEST(FarField, FramesCarryTheSeaAndItsMaskAndTheSeaMeshBesideTheSurfaces)
             std::sscanf(line.c_str(), "element vertex %ld", &vertices);
         ASSERT_GT(vertices, 1000);
         const OceanField sea(firstOcean(scene.liquid));
-        const double t = f / 24.0;
+        const double t = (f - 1) / 24.0; // frame F is t = (F - 1) / fps
         double worst = 0;
         long inner = 0;
         for (long v = 0; v < vertices; ++v) {

@@ -395,7 +395,7 @@ TEST(MistCache, FrameCarriesMistPointsWithTheirAttributes)
 
     test::TempDir dir("mist_cache");
     writeFrame(scene, sim.state(), dir.path.string());
-    openvdb::io::File file(framePath(dir.path.string(), scene.name, 1));
+    openvdb::io::File file(framePath(dir.path.string(), scene.name, cacheFrame(1)));
     file.open();
     auto points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("mist"));
     ASSERT_TRUE(points);

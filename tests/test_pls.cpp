@@ -250,7 +250,7 @@ TEST(ParticleLevelSet, CacheCarriesSprayAndBubblePointsWithPersistentIds)
     const std::vector<int64_t> ids = s.particles.id;
     writeFrame(scene, s, dir.path.string());
 
-    openvdb::io::File file(framePath(dir.path.string(), "points", 1));
+    openvdb::io::File file(framePath(dir.path.string(), "points", cacheFrame(s.frame)));
     file.open();
     auto spray = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("spray"));
     auto bubbles = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("bubbles"));

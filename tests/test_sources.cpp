@@ -159,7 +159,7 @@ TEST(CacheOut, HalfFloatsApplyToVelocityNotTheSurface)
     Simulation sim(scene);
     sim.advanceFrame();
     writeFrame(scene, sim.state(), scene.output.dir);
-    openvdb::io::File file(framePath(scene.output.dir, "half", 1));
+    openvdb::io::File file(framePath(scene.output.dir, "half", cacheFrame(1)));
     file.open();
     EXPECT_TRUE(file.readGridMetadata("vel")->saveFloatAsHalf());
     EXPECT_FALSE(file.readGridMetadata("surface")->saveFloatAsHalf());
@@ -168,7 +168,7 @@ TEST(CacheOut, HalfFloatsApplyToVelocityNotTheSurface)
     auto half = vel->getConstAccessor();
     scene.output.half = false;
     writeFrame(scene, sim.state(), scene.output.dir);
-    openvdb::io::File full(framePath(scene.output.dir, "half", 1));
+    openvdb::io::File full(framePath(scene.output.dir, "half", cacheFrame(1)));
     full.open();
     auto exact = openvdb::gridPtrCast<openvdb::Vec3fGrid>(full.readGrid("vel"));
     double worst = 0;
@@ -190,7 +190,8 @@ TEST(CacheOut, PlyMeshIsClosedAndEnclosesTheLiquidVolume)
     SimState s = makeInitialState(scene);
     s.frame = 1;
     writeFrame(scene, s, dir.path.string());
-    const std::string ply = meshFramePath(dir.path.string(), "blob", 1, OutputSpec::Mesh::Ply);
+    const std::string ply =
+        meshFramePath(dir.path.string(), "blob", cacheFrame(s.frame), OutputSpec::Mesh::Ply);
     std::ifstream in(ply, std::ios::binary);
     std::string header;
     for (std::string line; std::getline(in, line) && line != "end_header";) header += line + "\n";
@@ -229,7 +230,7 @@ TEST(CacheOut, SprayPointsCarryAttributesAndIdsFollowTheirFlight)
     for (int f = 1; f <= 14; ++f) {
         sim.advanceFrame();
         writeFrame(scene, sim.state(), dir.path.string());
-        openvdb::io::File file(framePath(dir.path.string(), "dam", f));
+        openvdb::io::File file(framePath(dir.path.string(), "dam", cacheFrame(f)));
         file.open();
         auto grid = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("spray"));
         std::map<int64_t, std::pair<openvdb::Vec3f, openvdb::Vec3f>> now;

@@ -489,7 +489,7 @@ TEST(SphCache, FrameCarriesSprayPointsAndTheTargetedDensity)
     Simulation sim(scene);
     sim.advanceFrame();
     writeFrame(scene, sim.state(), dir.path.string());
-    openvdb::io::File file(framePath(dir.path.string(), scene.name, 1));
+    openvdb::io::File file(framePath(dir.path.string(), scene.name, cacheFrame(1)));
     file.open();
     auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("sph_density"));
     ASSERT_TRUE(density);

@@ -207,7 +207,9 @@ TEST(VolumeGuard, StopsOnTheFirstFrameWhoseVolumeIsOffTargetByMoreThanMaxError)
         ADD_FAILURE() << "frame " << firstBad << " should have stopped the run";
     } catch (const SimulationError& e) {
         const std::string what = e.what();
-        EXPECT_EQ(what.rfind("frame " + std::to_string(firstBad) + ": the liquid's volume is", 0),
+        // Named on the one clock: the state firstBad frames in is frame firstBad + 1.
+        EXPECT_EQ(what.rfind("frame " + std::to_string(cacheFrame(firstBad)) +
+                                 ": the liquid's volume is", 0),
                   0u) << what;
         EXPECT_NE(what.find("liquid.volume_control.max_error 0.45"), std::string::npos) << what;
     }

@@ -16,7 +16,8 @@ struct RunOptions {
     int frames = 0;               ///< overrides scene.time.frames when > 0
     bool resume = false;          ///< continue from DIR/checkpoint.vdb
     const std::atomic<bool>* interrupt = nullptr; ///< polled between substeps
-    /// Progress callback: (frame being computed, total frames, substep, seconds per frame so far)
+    /// Progress callback: (frame being computed, the run's last frame, substep, seconds per frame
+    /// so far), frames on the one clock (Simulation.h's cacheFrame).
     std::function<void(int, int, int, double)> onProgress;
     /// Called once per finished frame with its stats and file, once the frame's files are in
     /// place: from the thread that writes them, never at the same time as onProgress.
@@ -25,7 +26,8 @@ struct RunOptions {
 
 struct RunResult {
     std::string outDir;
-    int firstFrame = 1;  ///< first frame computed by this run (after a resume: the next one)
+    /// Frames on the one clock (Simulation.h's cacheFrame; frame 1 is the start state).
+    int firstFrame = 1;  ///< first frame written by this run (after a resume: the next one)
     int lastFrame = 0;   ///< last frame written
     /// output.preview: DIR/preview/contact_sheet.png of the run's previews ("" without them).
     std::string contactSheet;

@@ -33,8 +33,15 @@ struct SubstepDiagnostics {
     double volumeDivergence = 0;     ///< divergence volume control asked of the liquid (1/s)
 };
 
+/// The one clock of what comes in and what goes out, the host applications' (Houdini's, Blender's):
+/// frame F holds the state at t = (F - 1) / fps, frame 1 the start. A cache's frame F, a collider
+/// sequence's file F (with its `start_frame` 1) and a preview F are the same instant; a run of
+/// time.frames N writes frames 1 (the start) to N + 1. A state @a framesDone frames in
+/// (SimState::frame) is frame cacheFrame(framesDone).
+constexpr int cacheFrame(int framesDone) { return framesDone + 1; }
+
 struct FrameStats {
-    int frame = 0;              ///< 1-based frame number just completed
+    int frame = 0;              ///< the frame's number on the clock (cacheFrame; 1: the start)
     double time = 0;            ///< simulated time at the end of the frame (s)
     int substeps = 0;
     bool substepsLimited = false; ///< time.max_substeps forced a step above the CFL limit
@@ -101,6 +108,8 @@ public:
     /// @a onSubstep(k) is called after substep k. Throws SimulationError on NaN.
     FrameStats advanceFrame(const std::function<bool()>& interrupted = {},
                             const std::function<void(int)>& onSubstep = {});
+    /// The present state's figures, no step taken (the start state's report entry, frame 1).
+    FrameStats currentStats() const;
 
     const SimState& state() const { return mState; }
     SimState& state() { return mState; }
@@ -112,6 +121,8 @@ private:
     void buildStages();
     double substepLength(double timeLeft) const;
     void checkVolumeHeld(const FrameStats& stats) const;
+    /// Fill @a stats with the state's volumes, particle counts and sizes.
+    void measure(FrameStats& stats) const;
     double sprayVolume() const;
     /// The longest step at which the liquid's fastest face moves @a cfl cells and the fastest SPH
     /// particle @a sprayCfl.

@@ -157,7 +157,7 @@ int main(int argc, char** argv)
     CLI::App* run = app.add_subcommand("run", "Simulate a scene and write its VDB cache");
     run->add_option("scene", scenePath, "Scene file (default: scenes/dam_break_spray.json)");
     run->add_option("--out", outDir, "Cache folder (default: the scene's output.dir)");
-    run->add_option("--frames", frames, "Number of frames (default: the scene's time.frames)")
+    run->add_option("--frames", frames, "Frames to simulate (default: the scene's time.frames); the cache holds frame 1 (the start) to N + 1")
         ->check(CLI::PositiveNumber);
     run->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
@@ -476,13 +476,15 @@ int main(int argc, char** argv)
         options.frames = frames;
         options.resume = resume;
         options.interrupt = &gInterrupt;
-        int totalFrames = frames > 0 ? frames : scene.time.frames;
+        const int totalFrames = frames > 0 ? frames : scene.time.frames;
         options.onProgress = [&](int f, int n, int sub, double spf) { progress.update(f, n, sub, spf); };
         options.onFrame = [&](const FrameStats& s, const std::string& file) {
-            progress.frameDone(s, totalFrames, file);
+            progress.frameDone(s, cacheFrame(totalFrames), file);
         };
-        std::fprintf(stderr, "spindrift %s: scene \"%s\" (%s), %d frames at %g fps\n", version(),
-                     scene.name.c_str(), scene.sourceFile.c_str(), totalFrames, scene.time.fps);
+        std::fprintf(stderr, "spindrift %s: scene \"%s\" (%s), %d frames at %g fps (cache frames "
+                             "1, the start, to %d)\n", version(),
+                     scene.name.c_str(), scene.sourceFile.c_str(), totalFrames, scene.time.fps,
+                     cacheFrame(totalFrames));
         const RunResult r = runScene(scene, options);
         progress.finish();
         if (r.lastFrame < r.firstFrame)

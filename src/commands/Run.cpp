@@ -86,7 +86,7 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
         sim = std::make_unique<Simulation>(scene);
     }
     const int done = sim->state().frame;
-    RunReport report(scene, scene.output.dir, options.resume ? done : -1);
+    RunReport report(scene, scene.output.dir, options.resume ? cacheFrame(done) : -1);
     if (!options.resume) {
         // Parts under two cells thick are below the grid: say so, the run is not what the
         // scene's shapes say at this resolution.
@@ -102,38 +102,35 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
             std::fprintf(stderr, "spindrift: warning: %s\n", buf);
         }
     }
-    result.firstFrame = done + 1;
-    result.lastFrame = done;
+    // Frames on the one clock (Simulation.h): frame 1 is the start, frame F holds t = (F-1)/fps.
+    const int lastFrame = cacheFrame(scene.time.frames);
+    result.firstFrame = options.resume ? cacheFrame(done) + 1 : cacheFrame(0);
+    result.lastFrame = options.resume ? cacheFrame(done) : 0;
 
     auto interrupted = [&] { return options.interrupt && options.interrupt->load(); };
     std::mutex callbacks; // the writer's onFrame and this thread's onProgress never overlap
     auto progress = [&](int frame, int substep, double secondsPerFrame) {
         if (!options.onProgress) return;
         std::lock_guard<std::mutex> lock(callbacks);
-        options.onProgress(frame, scene.time.frames, substep, secondsPerFrame);
+        options.onProgress(frame, lastFrame, substep, secondsPerFrame);
     };
     // Declared after everything its jobs use: on an error or an interrupt it is destroyed
     // first, and publishes the frame it holds before they go.
     FrameWriter writer;
-    double secondsPerFrame = 0;
-    for (int frame = done + 1; frame <= scene.time.frames; ++frame) {
-        progress(frame, 0, secondsPerFrame);
-        const FrameStats stats = sim->advanceFrame(
-            interrupted, [&](int substep) { progress(frame, substep, secondsPerFrame); });
-        // The frame is complete: copy out its files. The writer publishes the frame's cache,
-        // then the checkpoint that lets a resume skip it, then its report entry, while the
-        // next frame runs.
+    // The frame's files: the writer publishes the frame's cache, then the checkpoint that lets
+    // a resume skip it, then its report entry, while the next frame runs.
+    auto publish = [&](const FrameStats& stats) {
         const VdbFileCopy cache = copyFrame(scene, sim->state(), scene.output.dir);
         const VdbFileCopy checkpoint = copyCheckpoint(scene, sim->state(), scene.output.dir);
         if (scene.output.mesh != OutputSpec::Mesh::None)
             writeSurfaceMesh(scene, sim->state(), scene.output.dir);
         const Window window = windowOf(sim->state());
         const Vec3 offset{window.min[0] - scene.domain.min[0], 0, window.min[2] - scene.domain.min[2]};
-        writer.submit([&, cache, checkpoint, stats, frame, offset] {
+        writer.submit([&, cache, checkpoint, stats, offset] {
             cache.write();
             checkpoint.write();
             if (scene.output.preview && scene.wantsChannel("surface"))
-                renderFramePreview(cache.path(), previewPath(scene, frame),
+                renderFramePreview(cache.path(), previewPath(scene, stats.frame),
                                    previewCamera(scene.domain, scene.output, offset), 480, 270);
             report.addFrame(stats);
             report.write();
@@ -142,8 +139,17 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
                 options.onFrame(stats, cache.path());
             }
         });
-        result.lastFrame = frame;
-        const int computed = frame - done;
+        result.lastFrame = stats.frame;
+    };
+    if (!options.resume) publish(sim->currentStats()); // frame 1: the start, t = 0
+    double secondsPerFrame = 0;
+    for (int k = done + 1; k <= scene.time.frames; ++k) {
+        const int frame = cacheFrame(k);
+        progress(frame, 0, secondsPerFrame);
+        const FrameStats stats = sim->advanceFrame(
+            interrupted, [&](int substep) { progress(frame, substep, secondsPerFrame); });
+        publish(stats);
+        const int computed = k - done;
         secondsPerFrame += (stats.wallSeconds - secondsPerFrame) / computed;
     }
     writer.finish();

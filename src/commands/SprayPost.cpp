@@ -116,19 +116,25 @@ SprayPostResult runSprayPost(const Scene& original, const SprayPostOptions& opti
     sph::OneWaySpray pass(scene);
     std::function<bool()> interrupted;
     if (options.interrupt) interrupted = [&] { return options.interrupt->load(); };
+    // Frame k of the cache is the state at t = (k - 1) / fps (Simulation.h's clock): frame 1 is
+    // the start, and the spray reaches frame k's time moved by frame k's fields, as in the run.
     for (int k = 1; k <= last; ++k) {
-        FrameFields f = readFrame(framePath(options.cacheDir, scene.name, k), scene.domain.voxelSize);
-        SimState view = sph::oneWayView(state, f.surface, f.velocity);
-        view.time = double(k - 1) / scene.time.fps;
-        try {
-            pass.advance(view, double(k) / scene.time.fps, interrupted);
-        } catch (...) {
+        const int done = k - cacheFrame(0);
+        if (done > 0) {
+            FrameFields f =
+                readFrame(framePath(options.cacheDir, scene.name, k), scene.domain.voxelSize);
+            SimState view = sph::oneWayView(state, f.surface, f.velocity);
+            view.time = double(done - 1) / scene.time.fps;
+            try {
+                pass.advance(view, double(done) / scene.time.fps, interrupted);
+            } catch (...) {
+                sph::moveBack(view, state);
+                throw;
+            }
             sph::moveBack(view, state);
-            throw;
         }
-        sph::moveBack(view, state);
-        state.time = double(k) / scene.time.fps;
-        state.frame = k;
+        state.time = double(done) / scene.time.fps;
+        state.frame = done;
         writeSprayFrame(scene, state, k, result.outDir);
         result.frames = k;
         if (options.onFrame)

@@ -6,6 +6,7 @@
 #include <spindrift/Cache.h>
 #include <spindrift/Scene.h>
 #include <spindrift/Stress.h>
+#include <spindrift/Simulation.h>
 
 #include "commands/StressCases.h"
 
@@ -219,7 +220,8 @@ StressRow runCase(const StressCase& sc, const StressOptions& options)
 
     json sceneJson = sc.scene;
     if (options.quick && sc.quickFrames > 0) sceneJson["time"]["frames"] = sc.quickFrames;
-    row.expectedFrames = sceneJson["time"].value("frames", 48);
+    // Frame 1, the start, is cached too (Simulation.h's clock).
+    row.expectedFrames = cacheFrame(sceneJson["time"].value("frames", 48));
     const fs::path dir = fs::path(options.outDir) / sc.name;
     std::error_code ec;
     fs::remove_all(dir, ec);

@@ -86,7 +86,8 @@ uint32_t compressionFlags(OutputSpec::Compression c)
 MetaMap fileMetadata(const Scene& scene, const SimState& state)
 {
     MetaMap meta;
-    meta.insertMeta("frame", Int32Metadata(state.frame));
+    // The frame's number on the one clock (Simulation.h's cacheFrame: 1 is the start, t = 0).
+    meta.insertMeta("frame", Int32Metadata(cacheFrame(state.frame)));
     meta.insertMeta("time", DoubleMetadata(state.time));
     meta.insertMeta("fps", DoubleMetadata(scene.time.fps));
     meta.insertMeta("voxel_size", DoubleMetadata(state.voxelSize()));
@@ -299,13 +300,13 @@ VdbFileCopy copyFrame(const Scene& scene, const SimState& state, const std::stri
     if (scene.output.farField.enabled()) {
         auto copy = std::make_shared<const Scene>(scene);
         const Window window = windowOf(state);
-        grids.addLate([copy, window, t = state.time, frame = state.frame] {
+        grids.addLate([copy, window, t = state.time, frame = cacheFrame(state.frame)] {
             return farFieldGrids(*copy, window, t, frame);
         });
     }
     const bool half = scene.output.half;
     return grids.file(
-        framePath(dir, scene.name, state.frame),
+        framePath(dir, scene.name, cacheFrame(state.frame)),
         [half](GridBase& g) {
             g.setCreator(std::string("spindrift ") + version());
             // Renderers need the surface exact; velocities and densities survive 16 bits.
@@ -378,7 +379,7 @@ SimState readCheckpoint(const Scene& scene, const std::string& dir)
         throw InputError("--resume: " + path + " was written for a different scene or settings; "
                          "run without --resume to start over");
     SimState s;
-    s.frame = meta->metaValue<int32_t>("frame");
+    s.frame = meta->metaValue<int32_t>("frame") - cacheFrame(0); // frames done
     s.time = meta->metaValue<double>("time");
     const Vec3i c = meta->metaValue<Vec3i>("cells");
     s.cells = Coord(c[0], c[1], c[2]);

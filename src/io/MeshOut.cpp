@@ -125,9 +125,9 @@ void writeSurfaceMesh(const Scene& scene, const SimState& state, const std::stri
 {
     auto vel = state.velocity->getConstAccessor();
     writeLevelSetMesh(*closedSurface(state),
-                      meshFramePath(dir, scene.name, state.frame, scene.output.mesh),
+                      meshFramePath(dir, scene.name, cacheFrame(state.frame), scene.output.mesh),
                       scene.output.mesh,
-                      "spindrift surface, frame " + std::to_string(state.frame) + ", t = " +
+                      "spindrift surface, frame " + std::to_string(cacheFrame(state.frame)) + ", t = " +
                           std::to_string(state.time) + " s",
                       [&](const Vec3s& p) {
                           const Vec3d ijk = state.xform->worldToIndex(Vec3d(p));

@@ -38,12 +38,13 @@ class Module(unittest.TestCase):
         seen = []
         result = spindrift.run(spindrift.scene_from_dict(tank()), out=self.dir,
                                on_frame=lambda f, entry, path: seen.append((f, entry, path)))
-        self.assertEqual([f for f, _, _ in seen], [1, 2, 3, 4])
+        # Frame 1 is the start (t = 0), then the 4 frames simulated: frame F is t = (F-1)/fps.
+        self.assertEqual([f for f, _, _ in seen], [1, 2, 3, 4, 5])
         for f, entry, path in seen:
             self.assertEqual(entry["frame"], f)
-            self.assertAlmostEqual(entry["time"], f / 24.0, places=9)
+            self.assertAlmostEqual(entry["time"], (f - 1) / 24.0, places=9)
             self.assertTrue(os.path.exists(path), path)
-        self.assertEqual(result["last_frame"], 4)
+        self.assertEqual(result["last_frame"], 5)
         self.assertFalse(result["stopped"])
 
     def test_the_callback_stops_the_run_and_finished_frames_stay(self):
@@ -66,7 +67,7 @@ class Module(unittest.TestCase):
         frames = {}
         spindrift.run(spindrift.scene_from_dict(tank()), out=self.dir, frames=1,
                       on_frame=lambda f, entry, path: frames.update({f: (entry, path)}))
-        entry, path = frames[1]
+        entry, path = frames[2]
         grid = spindrift.read_grid(path, "surface")
         phi, dx = grid["array"], grid["voxel_size"]
         self.assertEqual(grid["grid_class"], "level set")
@@ -94,7 +95,7 @@ class Module(unittest.TestCase):
         path = []
         spindrift.run(spindrift.scene_from_dict(tank()), out=self.dir, frames=1,
                       on_frame=lambda f, entry, p: path.append(p))
-        vel = spindrift.read_grid(path[0], "vel")
+        vel = spindrift.read_grid(path[-1], "vel")
         self.assertEqual(vel["array"].shape[3], 3)
         self.assertTrue(np.isfinite(vel["array"]).all())
         # The block falls: its mean vertical velocity is downward.
