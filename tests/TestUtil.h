@@ -64,24 +64,33 @@ inline std::string tinyScene(const std::string& name, int frames, const std::str
            extra + "}";
 }
 
+/// Start program @a args[0] with @a args, stdout and stderr to @a log, stdin from /dev/null;
+/// its pid, or -1 if it could not start.
+inline pid_t spawnLogged(std::vector<std::string> args, const fs::path& log)
+{
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    pid_t pid = -1;
+    if (posix_spawn(&pid, args[0].c_str(), &fa, nullptr, argv.data(), environ) != 0) pid = -1;
+    posix_spawn_file_actions_destroy(&fa);
+    return pid;
+}
+
 /// A child process running the spindrift CLI, stdout/stderr captured to files.
 struct Child {
     pid_t pid = -1;
     fs::path log;
     Child(const std::vector<std::string>& args, const fs::path& logFile) : log(logFile)
     {
-        std::vector<char*> argv;
         std::vector<std::string> all{SPINDRIFT_CLI};
         all.insert(all.end(), args.begin(), args.end());
-        for (auto& a : all) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        posix_spawn_file_actions_t fa;
-        posix_spawn_file_actions_init(&fa);
-        posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_adddup2(&fa, 1, 2);
-        posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-        posix_spawn(&pid, SPINDRIFT_CLI, &fa, nullptr, argv.data(), environ);
-        posix_spawn_file_actions_destroy(&fa);
+        pid = spawnLogged(all, log);
     }
     /// Wait for exit; returns the exit code, or 128 + signal.
     int wait()

@@ -41,22 +41,11 @@ std::string findBlender()
     return "";
 }
 
-/// Run @a args (argv[0] the program) to completion; the exit code.
+/// Run @a args (argv[0] the program) to completion; the exit code (127: it did not start).
 int runProgram(const std::vector<std::string>& args, const fs::path& log)
 {
-    std::vector<char*> argv;
-    std::vector<std::string> all = args;
-    for (auto& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    pid_t pid = -1;
-    const int rc = posix_spawn(&pid, all[0].c_str(), &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) return 127;
+    const pid_t pid = spawnLogged(args, log);
+    if (pid < 0) return 127;
     int status = 0;
     waitpid(pid, &status, 0);
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);

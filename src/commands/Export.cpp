@@ -111,21 +111,9 @@ ExportResult runExport(const ExportOptions& options)
     openvdb::initialize();
     if (options.points != "ply")
         throw InputError("export: --points " + options.points + " is not a known format (ply)");
-    if (!fs::is_directory(options.cacheDir))
-        throw InputError("export: cache folder " + options.cacheDir + " does not exist");
-    const CacheFrames cache = findFrames(options.cacheDir);
-    if (cache.frames.empty())
-        throw InputError("export: no frames in " + options.cacheDir +
-                         " (expected <name>.0001.vdb, ...)");
-    std::vector<int> frames;
-    for (int f : cache.frames)
-        if ((options.first <= 0 || f >= options.first) && (options.last <= 0 || f <= options.last))
-            frames.push_back(f);
-    if (frames.empty())
-        throw InputError("export: no frames in --frames " + std::to_string(options.first) + "-" +
-                         std::to_string(options.last) + " (the cache has frames " +
-                         std::to_string(cache.frames.front()) + ".." +
-                         std::to_string(cache.frames.back()) + ")");
+    const CacheFrames cache =
+        framesInRange("export", options.cacheDir, options.first, options.last);
+    const std::vector<int>& frames = cache.frames;
 
     ExportResult result;
     result.name = cache.name;

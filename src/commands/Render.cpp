@@ -615,21 +615,9 @@ RenderResult runRender(const RenderOptions& options)
 {
     openvdb::initialize();
     checkSize(options.width, options.height);
-    if (!fs::is_directory(options.cacheDir))
-        throw InputError("render: cache folder " + options.cacheDir + " does not exist");
-    const CacheFrames cache = findFrames(options.cacheDir);
-    if (cache.frames.empty())
-        throw InputError("render: no frames in " + options.cacheDir +
-                         " (expected <name>.0001.vdb, ...)");
-    std::vector<int> frames;
-    for (int f : cache.frames)
-        if ((options.first <= 0 || f >= options.first) && (options.last <= 0 || f <= options.last))
-            frames.push_back(f);
-    if (frames.empty())
-        throw InputError("render: no frames in --frames " + std::to_string(options.first) + "-" +
-                         std::to_string(options.last) + " (the cache has frames " +
-                         std::to_string(cache.frames.front()) + ".." +
-                         std::to_string(cache.frames.back()) + ")");
+    const CacheFrames cache =
+        framesInRange("render", options.cacheDir, options.first, options.last);
+    const std::vector<int>& frames = cache.frames;
 
     RenderResult result;
     result.name = cache.name;

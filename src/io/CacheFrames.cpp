@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "io/CacheFrames.h"
 
+#include <spindrift/Scene.h>
+
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -41,6 +43,23 @@ CacheFrames findFrames(const std::string& dir)
     }
     std::sort(best.frames.begin(), best.frames.end());
     return best;
+}
+
+CacheFrames framesInRange(const std::string& verb, const std::string& dir, int first, int last)
+{
+    if (!fs::is_directory(dir)) throw InputError(verb + ": cache folder " + dir + " does not exist");
+    const CacheFrames cache = findFrames(dir);
+    if (cache.frames.empty())
+        throw InputError(verb + ": no frames in " + dir + " (expected <name>.0001.vdb, ...)");
+    CacheFrames picked{cache.name, {}};
+    for (int f : cache.frames)
+        if ((first <= 0 || f >= first) && (last <= 0 || f <= last)) picked.frames.push_back(f);
+    if (picked.frames.empty())
+        throw InputError(verb + ": no frames in --frames " + std::to_string(first) + "-" +
+                         std::to_string(last) + " (the cache has frames " +
+                         std::to_string(cache.frames.front()) + ".." +
+                         std::to_string(cache.frames.back()) + ")");
+    return picked;
 }
 
 } // namespace spindrift

@@ -18,4 +18,8 @@ struct CacheFrames {
 /// `<name>.*` and the checkpoint are not frames of a cache.
 CacheFrames findFrames(const std::string& dir);
 
+/// The frames of the cache in @a dir within [@a first, @a last] (0: from the first / to the
+/// last). InputError starting "@a verb: " for a missing folder, no frames or none in the range.
+CacheFrames framesInRange(const std::string& verb, const std::string& dir, int first, int last);
+
 } // namespace spindrift
