@@ -3,6 +3,8 @@
 /// @brief `spindrift export`: a cache's points grids as per-frame PLY files (Export.h).
 #include <spindrift/Export.h>
 
+#include <spindrift/FrameData.h>
+
 #include <spindrift/Cache.h>
 #include <spindrift/Scene.h>
 #include <spindrift/Simulation.h>
@@ -86,21 +88,13 @@ void writePly(const std::string& path, const ParticleSet& p, const std::string& 
     if (ec) throw InputError("export: cannot write " + path + ": " + ec.message());
 }
 
-/// The names of the points grids in @a path, from its metadata (no trees read).
+/// The names of the points grids in @a path (none if it does not exist), from its metadata.
 std::set<std::string> pointsGrids(const std::string& path)
 {
     std::set<std::string> out;
     if (!fs::exists(path)) return out;
-    try {
-        io::File file(path);
-        file.open(false);
-        const GridPtrVecPtr grids = file.readAllGridMetadata();
-        for (const GridBase::Ptr& g : *grids)
-            if (g->isType<points::PointDataGrid>()) out.insert(g->getName());
-        file.close();
-    } catch (const openvdb::Exception& e) {
-        throw InputError("export: cannot read " + path + ": " + e.what());
-    }
+    for (const auto& [name, type] : listGrids(path))
+        if (type == points::PointDataGrid::gridType()) out.insert(name);
     return out;
 }
 

@@ -78,21 +78,23 @@ py::dict run(const Scene& sceneIn, const std::string& out, int frames, bool resu
             control.stop = true;
         }
     };
-    if (onFrame)
-        options.onFrame = [&](const FrameStats& stats, const std::string& path) {
-            py::gil_scoped_acquire gil;
-            if (control.stop) return;
-            try {
-                const py::object answer = (*onFrame)(stats.frame, reportEntry(dir, stats.frame), path);
-                if (!answer.is_none() && !answer.cast<bool>()) {
-                    control.stoppedByCallback = true;
-                    control.stop = true;
-                }
-            } catch (py::error_already_set& e) {
-                control.error.emplace(std::move(e));
+    int lastWritten = 0; // the frames the writer published, whether or not a stop came first
+    options.onFrame = [&](const FrameStats& stats, const std::string& path) {
+        lastWritten = stats.frame;
+        if (!onFrame) return;
+        py::gil_scoped_acquire gil;
+        if (control.stop) return;
+        try {
+            const py::object answer = (*onFrame)(stats.frame, reportEntry(dir, stats.frame), path);
+            if (!answer.is_none() && !answer.cast<bool>()) {
+                control.stoppedByCallback = true;
                 control.stop = true;
             }
-        };
+        } catch (py::error_already_set& e) {
+            control.error.emplace(std::move(e));
+            control.stop = true;
+        }
+    };
     RunResult result;
     bool stopped = false;
     {
@@ -108,16 +110,7 @@ py::dict run(const Scene& sceneIn, const std::string& out, int frames, bool resu
     r["out_dir"] = dir;
     r["stopped"] = stopped || control.stoppedByCallback;
     r["contact_sheet"] = result.contactSheet;
-    // After a stop the report holds the finished frames; the last of them is the run's.
-    int last = result.lastFrame;
-    if (stopped) {
-        std::ifstream in(fs::path(dir) / "report.json");
-        const std::string text((std::istreambuf_iterator<char>(in)), {});
-        if (!text.empty()) {
-            py::dict report = py::module_::import("json").attr("loads")(text);
-            for (auto entry : report["frames"]) last = std::max(last, entry["frame"].cast<int>());
-        }
-    }
+    const int last = std::max(result.lastFrame, lastWritten);
     r["last_frame"] = last;
     return r;
 }
