@@ -177,6 +177,10 @@ int main(int argc, char** argv)
     bench->add_flag("--full", benchFull,
                     "Also the paper-scale ocean: ocean_lighthouse at the paper's 560 x 120 x 320 "
                     "cells, two-way spray, 2 frames (about an hour)");
+    bool benchPeers = false;
+    bench->add_flag("--peers", benchPeers,
+                    "Only the side-by-side table: the peer tank at 64, 128 and 256 cells, whole "
+                    "processes, with Mantaflow in turn when MANTA names its executable");
     bench->add_option("--threads", threads, "Worker threads (default: all cores)")
         ->check(CLI::PositiveNumber);
 
@@ -312,6 +316,8 @@ int main(int argc, char** argv)
         options.quick = quick;
         options.json = benchJson;
         options.full = benchFull;
+        options.peersOnly = benchPeers;
+        options.threads = threads;
         if (benchFull) options.scenesDir = fs::path(defaultScenePath(argv[0])).parent_path().string();
         return runBenchmarks(options);
     }

@@ -3,6 +3,8 @@
 
 #include <spindrift/Simulation.h>
 
+#include "commands/BenchChild.h"
+#include "commands/BenchPeers.h"
 #include "commands/BenchScenes.h"
 #include "commands/BenchTable.h"
 #include "io/FarField.h"
@@ -13,10 +15,6 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -43,6 +41,18 @@ std::string cornerColumnScene(const char* size, int frames)
         "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.1,0.2,0.1] } ] },
         "output": { "channels": ["surface", "vel"] } })",
                   size, frames);
+    return text;
+}
+
+std::string peerTankJson(int cells, int frames)
+{
+    char text[800];
+    std::snprintf(text, sizeof(text), R"({ "name": "bench_peer",
+        "domain": { "min": [0,0,0], "max": [1,1,1], "voxel_size": %.17g,
+                    "boundary": {"y+": "wall"} },
+        "time": { "fps": 30, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.25,0.5,1] } ] } })",
+                  1.0 / cells, frames);
     return text;
 }
 
@@ -205,83 +215,6 @@ DamResult runDam(int cells, double scale, int frames, bool pls = true,
     return r;
 }
 
-struct ChildRun {
-    bool ok = false;
-    double secondsPerFrame = 0, peakMB = 0;
-    double wallSeconds = 0; ///< the whole child process: start-up, frames, writes
-    int substeps = 0;
-    uint64_t voxels = 0;  ///< level set and velocity active voxels, last frame
-};
-
-/// `spindrift run` on @a scene in a child process of this executable, so the peak memory in its
-/// report is its own (this process's peak already holds the larger cases above). Frames
-/// written and all.
-/// `spindrift run @a scenePath --out <temp> @a extra...` in a child process.
-ChildRun runSceneInChild(const std::string& scenePath, const std::vector<std::string>& extra,
-                         const std::filesystem::path& dir)
-{
-    namespace fs = std::filesystem;
-    ChildRun r;
-    std::vector<std::string> args{"/proc/self/exe", "run", scenePath, "--out",
-                                  (dir / "out").string()};
-    args.insert(args.end(), extra.begin(), extra.end());
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-    pid_t pid = -1;
-    int status = 1;
-    const auto start = std::chrono::steady_clock::now();
-    if (posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), environ) == 0)
-        waitpid(pid, &status, 0);
-    r.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    posix_spawn_file_actions_destroy(&fa);
-    std::ifstream in(dir / "out" / "report.json");
-    if (status == 0 && in) {
-        const nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
-        if (!report.is_discarded() && !report["frames"].empty()) {
-            double wall = 0;
-            for (const auto& f : report["frames"]) {
-                wall += f["wall_seconds"].get<double>();
-                r.substeps += f["substeps"].get<int>();
-                r.peakMB = std::max(r.peakMB, f["peak_memory_mb"].get<double>());
-            }
-            const auto& last = report["frames"].back();
-            r.voxels = last["liquid_voxels"].get<uint64_t>() + last["velocity_voxels"].get<uint64_t>();
-            r.secondsPerFrame = wall / double(report["frames"].size());
-            r.ok = true;
-        }
-    }
-    return r;
-}
-
-/// A temporary folder for one child run, removed with it.
-struct TempDir {
-    std::filesystem::path path;
-    TempDir()
-    {
-        std::string tmpl =
-            (std::filesystem::temp_directory_path() / "spindrift_bench_XXXXXX").string();
-        if (mkdtemp(tmpl.data())) path = tmpl;
-    }
-    ~TempDir()
-    {
-        std::error_code ec;
-        if (!path.empty()) std::filesystem::remove_all(path, ec);
-    }
-};
-
-ChildRun runInChild(const std::string& scene)
-{
-    TempDir dir;
-    if (dir.path.empty()) return {};
-    std::ofstream(dir.path / "scene.json") << scene;
-    return runSceneInChild((dir.path / "scene.json").string(), {}, dir.path);
-}
-
 } // namespace
 
 namespace {
@@ -337,6 +270,10 @@ SphBench runSph(int cellsAcross, double scale)
 namespace {
 
 using bench::Cell;
+using bench::ChildRun;
+using bench::TempDir;
+using bench::runInChild;
+using bench::runSceneInChild;
 using bench::Report;
 using bench::Table;
 using bench::integer;
@@ -385,31 +322,7 @@ double pcgBytesPerIteration(uint64_t n, bool multigrid)
     return double(n) * (cg + finest + coarser / 7.0);
 }
 
-/// The peer comparison's case: a 1 m cube tank walled on all six sides, a 0.25 x 0.5 x 1 m dam
-/// against x-, 30 fps, @a cells across; every other key at its default (particle level set on).
-std::string peerTankJson(int cells, int frames)
-{
-    char text[800];
-    std::snprintf(text, sizeof(text), R"({ "name": "bench_peer",
-        "domain": { "min": [0,0,0], "max": [1,1,1], "voxel_size": %.17g,
-                    "boundary": {"y+": "wall"} },
-        "time": { "fps": 30, "frames": %d },
-        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.25,0.5,1] } ] } })",
-                  1.0 / cells, frames);
-    return text;
-}
-
 Scene peerTank(int cells, int frames) { return parseScene(peerTankJson(cells, frames), "/"); }
-
-/// Mantaflow on the same case, measured earlier on this machine, and what Spindrift aims at.
-struct PeerCase {
-    const char* name;
-    int cells, frames;
-    double mantaflowSeconds, mantaflowSteps; ///< per frame
-    double targetSeconds;                    ///< per frame
-};
-constexpr PeerCase kPeers[] = {{"peer64", 64, 25, 0.27, 1.9, 1.5 * 0.27},
-                               {"peer128", 128, 10, 3.7, 3.0, 3.7}};
 
 /// Sums over the frames of one peer run.
 struct PeerResult {
@@ -478,37 +391,31 @@ void peerJson(Report& report, const PeerRuns& runs)
                         {"seconds_per_frame", r.seconds / c.frames},
                         {"substeps_per_frame", r.substeps / c.frames},
                         {"cg_iterations_per_frame", r.cgIterations / c.frames},
-                        {"mantaflow_seconds_per_frame", c.mantaflowSeconds},
-                        {"mantaflow_steps_per_frame", c.mantaflowSteps},
-                        {"target_seconds_per_frame", c.targetSeconds},
                         {"stage_share", share}};
     }
     report.extra["peer"] = peer;
 }
 
-/// The peer cases against Mantaflow's seconds per frame, and their stage split.
+/// The peer cases in this process, stage by stage (the side-by-side table times them against
+/// Mantaflow as whole processes).
 void benchPeers(Report& report, const BenchOptions& options)
 {
-    std::vector<PeerCase> cases{kPeers[0]};
+    std::vector<PeerCase> cases{kPeerCases[0]};
     if (options.quick) cases[0].frames = 8;
-    else cases.push_back(kPeers[1]);
-    std::string title = "Peer comparison: 1 m tank walled on all six sides, 0.25 x 0.5 x 1 m dam, "
-                        "30 fps, default settings, wall time; Mantaflow steps/frame:";
-    for (const PeerCase& c : cases)
-        title += std::string(" ") + c.name + " " + num(c.mantaflowSteps, "%.1f").text;
+    else cases.push_back(kPeerCases[1]);
+    std::string title = "Peer cases in this process: 1 m tank walled on all six sides, "
+                        "0.25 x 0.5 x 1 m dam, 30 fps, default settings, the frames' wall time";
     if (options.quick) title += " (quick: peer64 only, its first 8 frames)";
     Table& t = report.table(title, {"scene", "frames", "s/frame", "substeps/frame",
-                                    "CG iterations/frame", "Mantaflow s/frame",
-                                    "ratio (Spindrift/Mantaflow)", "target s/frame"});
+                                    "s/substep", "CG iterations/frame"});
     PeerRuns runs;
     for (const PeerCase& c : cases) {
         report.progress(std::string(c.name) + ", " + std::to_string(c.frames) + " frames");
         const PeerResult r = runPeer(c.cells, c.frames);
-        const double perFrame = r.seconds / c.frames;
-        t.add({c.name, integer(c.frames), num(perFrame, "%.3f"),
-               num(r.substeps / c.frames, "%.2f"), num(r.cgIterations / c.frames, "%.0f"),
-               num(c.mantaflowSeconds, "%.2f"), num(perFrame / c.mantaflowSeconds, "%.2f"),
-               num(c.targetSeconds, "%.3f")});
+        t.add({c.name, integer(c.frames), num(r.seconds / c.frames, "%.3f"),
+               num(r.substeps / c.frames, "%.2f"),
+               num(r.seconds / std::max(1.0, r.substeps), "%.3f"),
+               num(r.cgIterations / c.frames, "%.0f")});
         runs.emplace_back(c, r);
     }
     peerStageSplit(report, runs);
@@ -676,43 +583,6 @@ void printColumns(Report& report, const ColumnRuns& c)
                num(double(c.huge.voxels) / double(c.tank.voxels), "%.2f"),
                num(usPerVoxelSubstep(c.huge, c.frames) / usPerVoxelSubstep(c.tank, c.frames),
                    "%.2f")});
-}
-
-/// A peer case as a user runs it: `spindrift run` in a child process, with its cache,
-/// checkpoint and report written (the peer rows time the frames alone).
-struct WholeRun {
-    const char* name;
-    int frames;
-    ChildRun run;
-};
-
-std::vector<WholeRun> runPeersWhole(const BenchOptions& options, const Report& report)
-{
-    std::vector<WholeRun> runs;
-    for (const PeerCase& c : kPeers) {
-        if (options.quick && c.cells > 64) continue;
-        const int frames = options.quick ? 8 : c.frames;
-        report.progress(std::string(c.name) + " through `run` (child process)");
-        runs.push_back({c.name, frames, runInChild(peerTankJson(c.cells, frames))});
-    }
-    return runs;
-}
-
-void printPeersWhole(Report& report, const std::vector<WholeRun>& runs)
-{
-    Table& t = report.table("Peer runs as a user runs them: `spindrift run` in a child process, "
-                            "frames, checkpoints and report written",
-                            {"scene", "frames", "whole run s", "whole run s/frame",
-                             "frames' s/frame", "peak MB"});
-    for (const WholeRun& w : runs) {
-        if (!w.run.ok) {
-            t.add({w.name, integer(w.frames), "failed", "", "", ""});
-            continue;
-        }
-        t.add({w.name, integer(w.frames), num(w.run.wallSeconds, "%.2f"),
-               num(w.run.wallSeconds / w.frames, "%.3f"), num(w.run.secondsPerFrame, "%.3f"),
-               num(w.run.peakMB, "%.0f")});
-    }
 }
 
 /// CG cost per preconditioner, against the floor the machine's bandwidth sets per iteration.
@@ -979,14 +849,18 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
     Report report(out, options.json);
     // The child runs first, while this process is small: exec keeps the parent's high-water
     // mark in a spawned child's ru_maxrss, so later children would report our peak.
+    if (options.peersOnly) {
+        benchSideBySide(report, options);
+        report.finish();
+        return 0;
+    }
+    benchSideBySide(report, options);
     const ColumnRuns column = runColumns(options, report);
-    const std::vector<WholeRun> whole = runPeersWhole(options, report);
     // Also starts TBB's workers, so the first peer run does not pay for it.
     report.progress("STREAM triad");
     const double bandwidthGBs = streamTriadGBs();
 
     benchPeers(report, options);
-    printPeersWhole(report, whole);
     printBandwidth(report, bandwidthGBs);
     benchThreadScaling(report, options);
     benchDamBreak(report, options);
