@@ -120,6 +120,10 @@ RunResult runScene(const Scene& sceneIn, const RunOptions& options)
     // The frame's files: the writer publishes the frame's cache, then the checkpoint that lets
     // a resume skip it, then its report entry, while the next frame runs.
     auto publish = [&](const FrameStats& stats) {
+        // The frame before is written first: its copies and this frame's never live at once
+        // (two checkpoints' markers were a fifth of peer64's peak). It was written while this
+        // frame ran, so the wait is rarely any.
+        writer.finish();
         const VdbFileCopy cache = copyFrame(scene, sim->state(), scene.output.dir);
         const VdbFileCopy checkpoint = copyCheckpoint(scene, sim->state(), scene.output.dir);
         if (scene.output.mesh != OutputSpec::Mesh::None)

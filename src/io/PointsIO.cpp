@@ -79,6 +79,9 @@ points::PointDataGrid::Ptr toPointsGrid(const ParticleSet& p, const math::Transf
         points::appendAttribute<int32_t>(tree, "kind");
         points::populateAttribute(tree, index->tree(), "kind", kind);
         grid->insertMeta("next_id", Int64Metadata(p.nextId));
+        // A checkpoint's leaves of markers alone hold v = 0 and age = 0 throughout: one value
+        // a leaf, not one a marker (16 bytes a marker less in the copy the writer holds).
+        points::compactAttributes(tree);
     }
     return grid;
 }

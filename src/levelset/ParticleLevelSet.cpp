@@ -73,6 +73,18 @@ uint64_t hashCell(const Coord& c, uint64_t seed)
     return h ^ (h >> 31);
 }
 
+/// Room for @a n particles in every array of @a p, one array at a time: appends of many small
+/// sets then neither reallocate nor leave the doubling's spare capacity.
+void reserveAll(ParticleSet& p, size_t n)
+{
+    p.position.reserve(n);
+    p.velocity.reserve(n);
+    p.radius.reserve(n);
+    p.id.reserve(n);
+    p.kind.reserve(n);
+    p.age.reserve(n);
+}
+
 /// Markers per cell for the cells inside @a box of @a topology's leaves, counted in parallel
 /// into a tree of those leaves (a cell of no leaf reads 0; a local reseed's small box costs
 /// its leaves, not the whole band). @a counts(i) says whether particle
@@ -120,6 +132,9 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
     const double dx = xform.voxelSize()[0];
     const float band = float(s.bandCells * dx), rMin = float(s.radiusMin * dx),
                 rMax = float(s.radiusMax * dx);
+    // A cell's depths: its centre's, +- half its diagonal, and the attraction's tolerance and
+    // phi's departure from a distance (|grad phi| != 1 away from the reinitialised band) spare.
+    const float reach = float((0.5 * std::sqrt(3.0) + 0.1) * dx);
     const Int32Tree::Ptr counts = markerCounts(
         phi.tree(), particles, xform, cells, [&](size_t i) { return isMarker(particles.kind[i]); });
 
@@ -149,6 +164,10 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
                 float d = sampleWorld(phiAt, toIndex, x);
                 const float side = d < 0 ? -1.0f : 1.0f;
                 const float target = side * (rMin + goal01(rng) * (band - rMin));
+                // A seed that leaves its cell is rejected, so a goal beyond the cell's depths
+                // (its centre's, +- half its diagonal) is rejected at once: the same seeds, the
+                // same attempts, without the attraction's samples for the hopeless ones.
+                if (std::abs(target - *it) > reach) continue;
                 // Attraction: step along the normal towards the target distance.
                 float lambda = 1.0f;
                 for (int k = 0; k < 15 && std::abs(d - target) > 0.01f * float(dx); ++k) {
@@ -169,11 +188,17 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
             }
         }
     });
-    // Ids in leaf order: the same seeding whatever the thread schedule.
+    // Ids in leaf order: the same seeding whatever the thread schedule. Room for all first,
+    // and each leaf's seeds freed once moved: a reseed that doubled the markers held the old
+    // arrays, their doubled copies and every seed at once (peer64's peak).
+    size_t seeds = particles.size();
+    for (const ParticleSet& leafSet : perLeaf) seeds += leafSet.size();
+    reserveAll(particles, seeds);
     for (ParticleSet& leafSet : perLeaf) {
         if (leafSet.size() == 0) continue;
         for (int64_t& id : leafSet.id) id = particles.nextId++;
         particles.append(leafSet);
+        leafSet = ParticleSet();
     }
 }
 

@@ -145,42 +145,29 @@ size_t ParticleSet::moveKindTo(ParticleKind k, ParticleSet& to)
 }
 
 namespace {
-/// A scratch array of the calling thread kept between sorts (resized, not reallocated,
-/// each substep). Capture the reference, never the name, in parallel bodies. One far larger
-/// than needed (a larger set sorted before) is let go: permute swaps it into the set.
-template<typename T, int Tag>
-std::vector<T>& scratch(size_t n)
-{
-    static thread_local std::vector<T> v;
-    if (v.capacity() > n + n / 4 + 4096) std::vector<T>().swap(v);
-    v.resize(n);
-    return v;
-}
-
+/// @a v in @a order. The old array goes when this returns: a sort runs once a frame, and spare
+/// arrays kept between sorts held 49 bytes a marker for nothing (a sixth of peer64's peak).
 template<typename T>
 void permute(std::vector<T>& v, const std::vector<size_t>& order)
 {
-    // The last call's array is this one's output: a fresh one was zeroed serially and paid its
-    // page faults every substep.
-    std::vector<T>& out = scratch<T, 1>(v.size());
+    std::vector<T> out(v.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, order.size(), 4096), [&](const auto& r) {
         for (size_t i = r.begin(); i != r.end(); ++i) out[i] = v[order[i]];
     });
     v.swap(out);
 }
 
-} // namespace
-
-void ParticleSet::sortByLeaf(const math::Transform& xform)
+/// The particles at @a position in leaf order, stable: the distinct leaves of @a xform they lie
+/// in, sorted (@a heads), each leaf's range in the order (@a start), and the order itself.
+/// Counted in @a chunks parallel chunks. Its per-particle arrays go when it returns, before
+/// the attributes are permuted.
+void leafOrder(const std::vector<Vec3f>& position, const math::Transform& xform, size_t chunks,
+               std::vector<Coord>& heads, std::vector<size_t>& start, std::vector<size_t>& order)
 {
-    // A counting sort by leaf, then by id inside each leaf: the particles were sorted a substep
-    // ago and have moved less than a cell, so most leaves' runs arrive whole and in id order,
-    // and the result is exactly the (leaf, id) order a comparison sort gives.
-    const size_t n = size();
-    buckets.clear();
-    if (n == 0) return;
+    const size_t n = position.size();
+    const size_t kChunk = (n + chunks - 1) / chunks;
     const Int32 mask = ~Int32(FloatTree::LeafNodeType::DIM - 1);
-    std::vector<Coord>& leaf = scratch<Coord, 0>(n);
+    std::vector<Coord> leaf(n);
     const WorldToIndex toIndex(xform);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
         for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -189,10 +176,6 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
         }
     });
     // The distinct leaves, in (x, y, z) order, from the heads of runs of equal leaves.
-    // At most 16 chunks of at least 64k particles: the per-chunk histograms below cost
-    // chunks x leaves.
-    const size_t chunks = std::clamp<size_t>(n >> 16, 1, 16);
-    const size_t kChunk = (n + chunks - 1) / chunks;
     std::vector<std::vector<Coord>> chunkHeads(chunks);
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
         for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
@@ -201,11 +184,10 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
         chunkHeads[c].erase(std::unique(chunkHeads[c].begin(), chunkHeads[c].end()),
                             chunkHeads[c].end());
     });
-    std::vector<Coord> heads;
     for (const auto& h : chunkHeads) heads.insert(heads.end(), h.begin(), h.end());
     std::sort(heads.begin(), heads.end());
     heads.erase(std::unique(heads.begin(), heads.end()), heads.end());
-    std::vector<uint32_t>& slot = scratch<uint32_t, 0>(n);
+    std::vector<uint32_t> slot(n);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const auto& r) {
         size_t k = 0;
         for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -222,7 +204,7 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
         size_t* count = &place[c * leaves];
         for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i) ++count[slot[i]];
     });
-    std::vector<size_t> start(leaves + 1, 0);
+    start.assign(leaves + 1, 0);
     for (size_t b = 0, sum = 0; b < leaves; ++b) {
         start[b] = sum;
         for (size_t c = 0; c < chunks; ++c) {
@@ -232,12 +214,30 @@ void ParticleSet::sortByLeaf(const math::Transform& xform)
         }
         start[b + 1] = sum;
     }
-    std::vector<size_t>& order = scratch<size_t, 0>(n);
+    order.resize(n);
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
         size_t* next = &place[c * leaves];
         for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i)
             order[next[slot[i]]++] = i;
     });
+}
+
+} // namespace
+
+void ParticleSet::sortByLeaf(const math::Transform& xform)
+{
+    // A counting sort by leaf, then by id inside each leaf: the particles were sorted a frame
+    // ago and have moved a few cells at most, so most leaves' runs arrive whole and in id order,
+    // and the result is exactly the (leaf, id) order a comparison sort gives.
+    const size_t n = size();
+    buckets.clear();
+    if (n == 0) return;
+    // At most 16 chunks of at least 64k particles: the per-chunk histograms cost
+    // chunks x leaves.
+    const size_t chunks = std::clamp<size_t>(n >> 16, 1, 16);
+    std::vector<Coord> heads;
+    std::vector<size_t> start, order;
+    leafOrder(position, xform, chunks, heads, start, order);
     // A leaf's particles arrive as a few runs already in id order (those that stayed, and
     // those from each neighbour it gained): merge the runs, rather than sort them afresh.
     tbb::parallel_for(tbb::blocked_range<size_t>(0, heads.size(), 16), [&](const auto& r) {
