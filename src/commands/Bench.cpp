@@ -8,6 +8,7 @@
 #include "commands/BenchScenes.h"
 #include "commands/BenchTable.h"
 #include "io/FarField.h"
+#include "io/PointsIO.h"
 
 #include <nlohmann/json.hpp>
 #include <openvdb/tools/PointIndexGrid.h>
@@ -325,8 +326,50 @@ double pcgBytesPerIteration(uint64_t n, bool multigrid)
 Scene peerTank(int cells, int frames) { return parseScene(peerTankJson(cells, frames), "/"); }
 
 /// Sums over the frames of one peer run.
+/// One holder of memory at a run's end: its items (active voxels, particles) and bytes.
+struct MemoryRow {
+    std::string what, unit; ///< unit: what `items` counts
+    double items = 0, bytes = 0;
+};
+
+/// What the state's grids and particles hold at the end of a run, and the copies of a frame's
+/// checkpoint the writer holds while the next frame runs.
+std::vector<MemoryRow> memoryRows(const SimState& s)
+{
+    std::vector<MemoryRow> rows;
+    const auto grid = [&](const char* name, const openvdb::GridBase* g) {
+        if (g) rows.push_back({name, "active voxels", double(g->activeVoxelCount()),
+                               double(g->memUsage())});
+    };
+    grid("surface (level set)", s.surface.get());
+    grid("velocity (MAC faces)", s.velocity.get());
+    grid("pressure", s.pressure.get());
+    grid("collider", s.collider.get());
+    const auto particles = [&](const char* name, const ParticleSet& p) {
+        if (!p.empty()) rows.push_back({name, "particles", double(p.size()),
+                                        double(p.memoryBytes())});
+    };
+    particles("markers and bubbles", s.particles);
+    particles("spray", s.spray);
+    // The checkpoint's copy, as copyCheckpoint makes it: the grids' trees and the points.
+    double copy = 0;
+    for (const openvdb::GridBase* g : {static_cast<const openvdb::GridBase*>(s.surface.get()),
+                              static_cast<const openvdb::GridBase*>(s.velocity.get()),
+                              static_cast<const openvdb::GridBase*>(s.pressure.get())})
+        if (g) copy += double(g->memUsage());
+    const auto points = toPointsGrid(s.particles, *s.xform, "particles",
+                                     [](ParticleKind) { return true; }, true);
+    rows.push_back({"checkpoint copy: markers as points", "particles", double(s.particles.size()),
+                    double(points->memUsage())});
+    rows.push_back({"checkpoint copy: grids", "active voxels",
+                    double(s.surface->activeVoxelCount() + s.velocity->activeVoxelCount()),
+                    copy});
+    return rows;
+}
+
 struct PeerResult {
     double seconds = 0, substeps = 0, cgIterations = 0;
+    std::vector<MemoryRow> memory; ///< at the run's end
     std::map<std::string, double> stage; ///< seconds by stage name
     /// % of the wall time spent in stage @a name.
     double share(const std::string& name) const
@@ -347,6 +390,7 @@ PeerResult runPeer(int cells, int frames)
         r.cgIterations += st.pressureIterationsTotal;
         for (const auto& [name, sec] : st.stageSeconds) r.stage[name] += sec;
     }
+    r.memory = memoryRows(sim.state());
     return r;
 }
 
@@ -381,6 +425,21 @@ void peerStageSplit(Report& report, const PeerRuns& runs)
     }
 }
 
+/// Where each peer run's memory is at its end: per grid and particle set, and the checkpoint's
+/// copy; beside them @a idleMB, the resident set of this executable with no scene.
+void peerMemory(Report& report, const PeerRuns& runs, double idleMB)
+{
+    Table& t = report.table("Peer memory at the run's end (MB, and bytes per active voxel or "
+                            "particle); the executable with no scene holds " +
+                                num(idleMB, "%.0f").text + " MB (its libraries)",
+                            {"scene", "held by", "items", "MB", "bytes each"});
+    for (const auto& [c, r] : runs)
+        for (const MemoryRow& m : r.memory)
+            t.add({c.name, m.what, Cell(num(m.items, "%.0f").text + " " + m.unit),
+                   num(m.bytes / kBytesPerMB, "%.1f"),
+                   num(m.bytes / std::max(1.0, m.items), "%.1f")});
+}
+
 void peerJson(Report& report, const PeerRuns& runs)
 {
     nlohmann::json peer = nlohmann::json::object();
@@ -398,7 +457,7 @@ void peerJson(Report& report, const PeerRuns& runs)
 
 /// The peer cases in this process, stage by stage (the side-by-side table times them against
 /// Mantaflow as whole processes).
-void benchPeers(Report& report, const BenchOptions& options)
+void benchPeers(Report& report, const BenchOptions& options, double idleMB)
 {
     std::vector<PeerCase> cases{kPeerCases[0]};
     if (options.quick) cases[0].frames = 8;
@@ -419,6 +478,7 @@ void benchPeers(Report& report, const BenchOptions& options)
         runs.emplace_back(c, r);
     }
     peerStageSplit(report, runs);
+    peerMemory(report, runs, idleMB);
     peerJson(report, runs);
 }
 
@@ -432,38 +492,68 @@ void printBandwidth(Report& report, double bandwidthGBs)
     report.extra["bandwidth_gb_s"] = bandwidthGBs;
 }
 
-/// Seconds per frame of the peer tank with TBB held to @a threads for the whole run.
-double peerSecondsPerFrame(int cells, int frames, size_t threads)
+/// A small slab, the kind of shot whose serial part shows: a 0.3 x 0.4 m dam break in a
+/// 1.2 x 0.6 m tank 8 cells deep, 1 cm cells (120 x 60 x 8), particle level set on.
+std::string smallSlabJson(int frames)
+{
+    char text[600];
+    std::snprintf(text, sizeof(text), R"({ "name": "bench_slab",
+        "domain": { "min": [0,0,0], "max": [1.2,0.6,0.08], "voxel_size": 0.01 },
+        "time": { "fps": 24, "frames": %d },
+        "liquid": { "initial": [ { "type": "box", "min": [0,0,0], "max": [0.3,0.4,0.08] } ] } })",
+                  frames);
+    return text;
+}
+
+/// Seconds per frame of @a json's first @a frames with TBB held to @a threads for the run.
+double secondsPerFrame(const std::string& json, int frames, size_t threads)
 {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-    return runPeer(cells, frames).seconds / frames;
+    Simulation sim(parseScene(json, "/"));
+    double seconds = 0;
+    for (int f = 0; f < frames; ++f) seconds += sim.advanceFrame().wallSeconds;
+    return seconds / frames;
 }
 
 void benchThreadScaling(Report& report, const BenchOptions& options)
 {
-    const int cells = options.quick ? 64 : 128, frames = 4;
     const size_t all = activeThreads(); // all cores, or --threads
-    Table& t = report.table("Thread scaling: peer" + std::to_string(cells) + ", first " +
-                                std::to_string(frames) + " frames, 1 thread against " +
-                                std::to_string(all) + ", two runs each, alternating",
-                            {"threads", "s/frame (the faster run)", "runs", "speed-up"});
-    // A shared machine's slow spells stretch a run by a third (one bench read 1.58x, the next
-    // 2.37x): alternate the two and keep each one's faster run, the least disturbed.
-    double runs[2][2];
-    for (int round = 0; round < 2; ++round)
+    struct Case {
+        std::string name, json;
+        int frames;
+    };
+    const int peerCells = options.quick ? 64 : 128, slabFrames = options.quick ? 20 : 50;
+    const std::vector<Case> cases{
+        {"peer" + std::to_string(peerCells) + ", first 4 frames", peerTankJson(peerCells, 4), 4},
+        {"small slab (120 x 60 x 8 cells), " + std::to_string(slabFrames) + " frames",
+         smallSlabJson(slabFrames), slabFrames}};
+    Table& t = report.table(
+        "Thread scaling: 1 thread against " + std::to_string(all) +
+            ", two runs each, alternating; the serial fraction f from Amdahl's law, "
+            "speed-up = 1 / (f + (1 - f) / threads)",
+        {"scene", "threads", "s/frame (the faster run)", "runs", "speed-up", "serial fraction"});
+    for (const Case& c : cases) {
+        // A shared machine's slow spells stretch a run by a third (one bench read 1.58x, the
+        // next 2.37x): alternate the two and keep each one's faster run, the least disturbed.
+        double runs[2][2];
+        for (int round = 0; round < 2; ++round)
+            for (int k = 0; k < 2; ++k) {
+                const size_t threads = k == 0 ? 1 : all;
+                report.progress("thread scaling, " + c.name + ", " + std::to_string(threads) +
+                                " thread" + (threads > 1 ? "s" : "") + ", run " +
+                                std::to_string(round + 1));
+                runs[k][round] = secondsPerFrame(c.json, c.frames, threads);
+            }
+        const double one = std::min(runs[0][0], runs[0][1]);
         for (int k = 0; k < 2; ++k) {
-            const size_t threads = k == 0 ? 1 : all;
-            report.progress("thread scaling, " + std::to_string(threads) + " thread" +
-                            (threads > 1 ? "s" : "") + ", run " + std::to_string(round + 1));
-            runs[k][round] = peerSecondsPerFrame(cells, frames, threads);
+            const double best = std::min(runs[k][0], runs[k][1]);
+            const double speedUp = one / best, p = double(k == 0 ? 1 : all);
+            char both[64];
+            std::snprintf(both, sizeof both, "%.3f, %.3f", runs[k][0], runs[k][1]);
+            t.add({c.name, integer(k == 0 ? 1 : all), num(best, "%.3f"), Cell(both),
+                   num(speedUp, "%.2f"),
+                   k == 0 || p < 2 ? Cell("") : num((p / speedUp - 1) / (p - 1), "%.2f")});
         }
-    const double one = std::min(runs[0][0], runs[0][1]);
-    for (int k = 0; k < 2; ++k) {
-        const double best = std::min(runs[k][0], runs[k][1]);
-        char both[64];
-        std::snprintf(both, sizeof both, "%.3f, %.3f", runs[k][0], runs[k][1]);
-        t.add({integer(k == 0 ? 1 : all), num(best, "%.3f"), Cell(both),
-               num(one / best, "%.2f")});
     }
 }
 
@@ -854,13 +944,15 @@ int runBenchmarks(const BenchOptions& options, std::FILE* out)
         report.finish();
         return 0;
     }
+    // First of all: a child's peak counts ours at its spawn.
+    const double idleMB = bench::runProcess({"/proc/self/exe", "--version"}).peakMB;
     benchSideBySide(report, options);
     const ColumnRuns column = runColumns(options, report);
     // Also starts TBB's workers, so the first peer run does not pay for it.
     report.progress("STREAM triad");
     const double bandwidthGBs = streamTriadGBs();
 
-    benchPeers(report, options);
+    benchPeers(report, options, idleMB);
     printBandwidth(report, bandwidthGBs);
     benchThreadScaling(report, options);
     benchDamBreak(report, options);
