@@ -74,15 +74,20 @@ uint64_t hashCell(const Coord& c, uint64_t seed)
 }
 
 /// Room for @a n particles in every array of @a p, one array at a time: appends of many small
-/// sets then neither reallocate nor leave the doubling's spare capacity.
+/// sets then neither reallocate nor leave the doubling's spare capacity. An array that grows
+/// grows by an eighth at least, so the small seedings of every substep (sources, conversion)
+/// reallocate now and then, not each time.
 void reserveAll(ParticleSet& p, size_t n)
 {
-    p.position.reserve(n);
-    p.velocity.reserve(n);
-    p.radius.reserve(n);
-    p.id.reserve(n);
-    p.kind.reserve(n);
-    p.age.reserve(n);
+    const auto room = [n](auto& v) {
+        if (n > v.capacity()) v.reserve(std::max(n, v.capacity() + v.capacity() / 8));
+    };
+    room(p.position);
+    room(p.velocity);
+    room(p.radius);
+    room(p.id);
+    room(p.kind);
+    room(p.age);
 }
 
 /// Markers per cell for the cells inside @a box of @a topology's leaves, counted in parallel
@@ -132,9 +137,6 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
     const double dx = xform.voxelSize()[0];
     const float band = float(s.bandCells * dx), rMin = float(s.radiusMin * dx),
                 rMax = float(s.radiusMax * dx);
-    // A cell's depths: its centre's, +- half its diagonal, and the attraction's tolerance and
-    // phi's departure from a distance (|grad phi| != 1 away from the reinitialised band) spare.
-    const float reach = float((0.5 * std::sqrt(3.0) + 0.1) * dx);
     const Int32Tree::Ptr counts = markerCounts(
         phi.tree(), particles, xform, cells, [&](size_t i) { return isMarker(particles.kind[i]); });
 
@@ -164,10 +166,6 @@ void seedMarkers(const FloatGrid& phi, const CoordBBox& cells, ParticleSet& part
                 float d = sampleWorld(phiAt, toIndex, x);
                 const float side = d < 0 ? -1.0f : 1.0f;
                 const float target = side * (rMin + goal01(rng) * (band - rMin));
-                // A seed that leaves its cell is rejected, so a goal beyond the cell's depths
-                // (its centre's, +- half its diagonal) is rejected at once: the same seeds, the
-                // same attempts, without the attraction's samples for the hopeless ones.
-                if (std::abs(target - *it) > reach) continue;
                 // Attraction: step along the normal towards the target distance.
                 float lambda = 1.0f;
                 for (int k = 0; k < 15 && std::abs(d - target) > 0.01f * float(dx); ++k) {
