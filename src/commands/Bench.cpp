@@ -552,7 +552,8 @@ void benchThreadScaling(Report& report, const BenchOptions& options)
             std::snprintf(both, sizeof both, "%.3f, %.3f", runs[k][0], runs[k][1]);
             t.add({c.name, integer(k == 0 ? 1 : all), num(best, "%.3f"), Cell(both),
                    num(speedUp, "%.2f"),
-                   k == 0 || p < 2 ? Cell("") : num((p / speedUp - 1) / (p - 1), "%.2f")});
+                   k == 0 || p < 2 ? Cell("")
+                                   : num(std::max(0.0, (p / speedUp - 1) / (p - 1)), "%.2f")});
         }
     }
 }
