@@ -72,11 +72,17 @@ ProcessRun runProcess(const std::vector<std::string>& args,
     return r;
 }
 
+std::string& spindriftExecutable()
+{
+    static std::string exe = "/proc/self/exe";
+    return exe;
+}
+
 ChildRun runSceneInChild(const std::string& scenePath, const std::vector<std::string>& extra,
                          const fs::path& dir)
 {
     ChildRun r;
-    std::vector<std::string> args{"/proc/self/exe", "run", scenePath, "--out",
+    std::vector<std::string> args{spindriftExecutable(), "run", scenePath, "--out",
                                   (dir / "out").string()};
     args.insert(args.end(), extra.begin(), extra.end());
     const ProcessRun p = runProcess(args);

@@ -36,6 +36,10 @@ ProcessRun runProcess(const std::vector<std::string>& argv,
                       const std::map<std::string, std::string>& env = {},
                       const std::string& stdoutPath = "");
 
+/// The executable the `spindrift run` children start: this one (/proc/self/exe) unless set,
+/// as a test that is not the CLI sets it to the CLI.
+std::string& spindriftExecutable();
+
 /// `spindrift run` in a child process of this executable, read back from its report.json.
 struct ChildRun {
     bool ok = false;
