@@ -3,9 +3,9 @@
 /// @brief `spindrift bench`: tables of this machine's measurements. First the peer comparison
 /// (a closed 1 m tank's dam break at 64, 128 and 256 cells, each run as a whole process, side by
 /// side with Mantaflow when MANTA names its executable, then stage by stage), the memory
-/// bandwidth (STREAM triad) and the thread scaling; then seconds per frame with stage breakdown, sparse scaling, the
-/// pressure CG's cost against the floor the bandwidth sets, splash, deep water and SPH. Markdown,
-/// or one JSON object. Timings are measurements, never test assertions.
+/// bandwidth (STREAM triad) and the thread scaling; then seconds per frame with stage
+/// breakdown, sparse scaling, the pressure CG's cost against the floor the bandwidth sets,
+/// splash, deep water and SPH. Markdown, or one JSON object. Timings are measurements, never test assertions.
 #pragma once
 
 #include <cstdio>

@@ -332,8 +332,8 @@ struct MemoryRow {
     double items = 0, bytes = 0;
 };
 
-/// What the state's grids and particles hold at the end of a run, and the copies of a frame's
-/// checkpoint the writer holds while the next frame runs.
+/// What the state's grids and particles hold at the end of a run, and the copy of the markers
+/// a frame's checkpoint holds while the next frame runs.
 std::vector<MemoryRow> memoryRows(const SimState& s)
 {
     std::vector<MemoryRow> rows;
@@ -351,19 +351,12 @@ std::vector<MemoryRow> memoryRows(const SimState& s)
     };
     particles("markers and bubbles", s.particles);
     particles("spray", s.spray);
-    // The checkpoint's copy, as copyCheckpoint makes it: the grids' trees and the points.
-    double copy = 0;
-    for (const openvdb::GridBase* g : {static_cast<const openvdb::GridBase*>(s.surface.get()),
-                              static_cast<const openvdb::GridBase*>(s.velocity.get()),
-                              static_cast<const openvdb::GridBase*>(s.pressure.get())})
-        if (g) copy += double(g->memUsage());
+    // The checkpoint's copy of the markers, as copyCheckpoint makes it (its grids are copies of
+    // the rows above).
     const auto points = toPointsGrid(s.particles, *s.xform, "particles",
                                      [](ParticleKind) { return true; }, true);
     rows.push_back({"checkpoint copy: markers as points", "particles", double(s.particles.size()),
                     double(points->memUsage())});
-    rows.push_back({"checkpoint copy: grids", "active voxels",
-                    double(s.surface->activeVoxelCount() + s.velocity->activeVoxelCount()),
-                    copy});
     return rows;
 }
 

@@ -67,7 +67,7 @@ double field(const std::string& line, const std::string& key)
     return std::strtod(line.c_str() + at + key.size() + 2, nullptr);
 }
 
-MantaRun runMantaflow(const Mantaflow& m, const PeerCase& c, int frames)
+MantaRun runMantaflow(const Mantaflow& m, const PeerCase& c)
 {
     MantaRun r;
     TempDir dir;
@@ -75,7 +75,7 @@ MantaRun runMantaflow(const Mantaflow& m, const PeerCase& c, int frames)
     const std::string log = (dir.path / "manta.log").string();
     const ProcessRun p = runProcess(
         {m.executable, m.script},
-        {{"RES", std::to_string(c.cells)}, {"FRAMES", std::to_string(frames)}}, log);
+        {{"RES", std::to_string(c.cells)}, {"FRAMES", std::to_string(c.frames)}}, log);
     r.wallSeconds = p.wallSeconds;
     r.peakMB = p.peakMB;
     std::ifstream in(log);
@@ -150,7 +150,7 @@ void benchSideBySide(Report& report, const BenchOptions& options)
                      s.wallSeconds, s.peakMB);
             if (!withManta) continue;
             report.progress(std::string(c.name) + ": Mantaflow, run " + std::to_string(round + 1));
-            const MantaRun m = runMantaflow(manta, c, c.frames);
+            const MantaRun m = runMantaflow(manta, c);
             theirs.add(m.ok, m.secondsPerFrame, m.stepsPerFrame, m.wallSeconds, m.peakMB);
         }
         const auto figure = [](const Best& b, double Best::*f, const char* format) {
